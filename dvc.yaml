@@ -90,9 +90,9 @@ stages:
       - reports/train/predictor.json:
           cache: false
 
-  train_smoother:
+  train_smoother:      # the offline model (`motionrnn smooth`)
     cmd: python -m motionrnn.stages.train smoother
-    deps:
+    deps: &smoother_deps
       - src/motionrnn/stages/train.py
       - src/motionrnn/training.py
       - src/motionrnn/models
@@ -100,8 +100,9 @@ stages:
       - src/motionrnn/data/windows.py
       - src/motionrnn/data/datamodules.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/augment.py
       - data/noisy
-    params:
+    params: &smoother_params
       - seed
       - model
       - trainer
@@ -109,11 +110,23 @@ stages:
       - smoother
       - noise
       - dataset.name
+      - dataset.unit_mm
     outs:
       - models/smoother:
           persist: true
     metrics:
       - reports/train/smoother.json:
+          cache: false
+
+  train_smoother_online:   # the causal model (`motionrnn smooth --online`)
+    cmd: python -m motionrnn.stages.train smoother_online
+    deps: *smoother_deps
+    params: *smoother_params
+    outs:
+      - models/smoother_online:
+          persist: true
+    metrics:
+      - reports/train/smoother_online.json:
           cache: false
 
   evaluate_predictor:
@@ -156,6 +169,8 @@ stages:
       - src/motionrnn/inference.py
       - src/motionrnn/render.py
       - src/motionrnn/evaluation/smoothing.py
+      - src/motionrnn/evaluation/smoothing_report.py
+      - src/motionrnn/evaluation/statistics.py
       - src/motionrnn/evaluation/metrics.py
       - src/motionrnn/baselines
       - src/motionrnn/geometry
@@ -164,16 +179,18 @@ stages:
       - data/resampled
       - data/noisy
       - models/smoother
+      - models/smoother_online
     params:
       - seed
       - noise
+      - evaluation
       - dataset.name
       - dataset.unit_mm
       - model.cell
     metrics:
       - reports/smoothing/metrics.json:
           cache: false
-      - reports/smoothing/metrics_renormalized.json:
+      - reports/smoothing/metrics_realistic.json:
           cache: false
       - reports/smoothing/limitation.json:
           cache: false

@@ -30,10 +30,12 @@ dataset:
   - CC_Base_R_Forearm
   - CC_Base_R_Hand
   split:
-    by: fraction
-    train: 0.7
-    validation: 0.1
-    test: 0.2
+    by: subject
+    test:
+    - '6'
+    validation:
+    - '1'
+    - '3'
   unit_mm: 10.0
   on_bad_file: fail
 prediction_dataset:
@@ -168,6 +170,22 @@ noise:
   dead_view_fraction: 0.0
   dead_view_mode: noise
   dropped_frame_p: 0.0
+evaluation:
+  realistic_noise:
+    bias_mean: 0.005
+    bias_std: 0.002
+    imprecision_mean: 0.005
+    imprecision_std: 0.002
+    lost_mean: 1.0
+    lost_std: 0.01
+    p: 0.01
+    lost_granularity: joint
+    renormalize: true
+    burst_mean_length: 5.0
+    ar_coefficient: 0.8
+    dead_view_fraction: 0.1
+    dead_view_mode: noise
+    dropped_frame_p: 0.02
 model:
   cell: lstm
   hidden_size: 256
@@ -214,23 +232,46 @@ predictor:
 smoother:
   window: 60
   fusion: gate
+  taps:
+  - -2
+  - -1
+  - 0
+  - 1
+  - 2
   features: true
   loss: sign_invariant
-  bidirectional: false
+  position_weight: 1.0
+  acceleration_weight: 1.0
+  bidirectional: true
+  augment:
+    mirror: 0.5
+    speed:
+    - 0.8
+    - 1.25
+    heading: true
   use_masks: auto
   fresh_noise: true
   training_mix:
-  - weight: 0.5
-  - weight: 0.2
+  - weight: 0.35
+  - weight: 0.15
     renormalize: true
+  - weight: 0.3
+    renormalize: true
+    burst_mean_length: 5.0
+    ar_coefficient: 0.8
+    dropped_frame_p: 0.02
+    dead_view_fraction: 0.1
   - weight: 0.1
     dead_view_fraction: 1.0
     dead_view_mode: noise
   - weight: 0.1
     dead_view_fraction: 1.0
     dead_view_mode: missing
-  - weight: 0.1
-    dropped_frame_p: 0.1
+  online:
+    bidirectional: false
+    taps:
+    - 0
+    - -1
 mlflow:
   tracking_uri: sqlite:///mlflow.db
   artifact_location: mlartifacts

@@ -6,6 +6,7 @@ defaults:
   - dataset@extra_datasets.cmu_bvh: cmu_bvh        # ingested and summarised as well
   - dataset@extra_datasets.cmu_asfamc: cmu_asfamc
   - noise: paper                         # the smoother's training noise: paper | webcam
+  - noise@evaluation.realistic_noise: webcam  # the second noise form every smoothing report shows
   - model: rnn
   - trainer: cpu                         # training profile: cpu | paper | smoke
   - _self_
@@ -41,22 +42,33 @@ predictor:
     start: 1.0         # probability of feeding the true frame during the rollout, in training
     decay: 0.995       # factor per epoch (QuaterNet's)
 
-smoother:
+smoother:             # the offline model (`motionrnn smooth`); `online` below changes it into the causal one
   window: 60
-  fusion: gate         # gate: learned per-joint weights over both views at this and the previous frame,
-                       #   plus a correction | mean: a correction of the views' mean | none: the paper's form
+  fusion: gate         # gate: learned per-joint weights over both views at the frames `taps`, plus a
+                       #   correction | mean: a correction of the views' mean | none: the paper's form
+  taps: [-2, -1, 0, 1, 2]  # frame offsets the gate reads (future ones need bidirectional: offline)
   features: true       # feed reliability cues: each view's norm error and jump, the views' disagreement
   loss: sign_invariant # sign_invariant: q and -q count as the same rotation | l1: the paper's Eq. 1
-  bidirectional: false # true reads windows both ways: offline only
+  position_weight: 1.0     # + root-relative joint positions by forward kinematics (metres, summed over joints)
+  acceleration_weight: 1.0 # + their acceleration error (second differences, metres per frame^2)
+  bidirectional: true  # reads windows both ways: offline only
+  augment:             # of the clean training windows, before their noise is drawn
+    mirror: 0.5        # probability of the left/right mirror image (pairs found from the joint names)
+    speed: [0.8, 1.25] # playback speed drawn log-uniformly in this range (SLERP); [1, 1]: off
+    heading: true      # turn the root about the vertical axis by a random angle
   use_masks: auto      # feed the frame masks: auto = when some training noise drops frames or views
   fresh_noise: true    # new views for every training window, drawn from training_mix; false: the
                        #   stored views of synthesize_noise, the same every epoch
   training_mix:        # noise models of the training windows: `noise` with these overrides, by weight
-    - {weight: 0.5}                                                     # the noise itself
-    - {weight: 0.2, renormalize: true}                                  # unit quaternions, as real estimators give
+    - {weight: 0.35}                                                    # the noise itself
+    - {weight: 0.15, renormalize: true}                                 # unit quaternions, as real estimators give
+    - {weight: 0.3, renormalize: true, burst_mean_length: 5.0, ar_coefficient: 0.8,    # webcam-like: bursts,
+       dropped_frame_p: 0.02, dead_view_fraction: 0.1}                  #   correlated jitter, drops
     - {weight: 0.1, dead_view_fraction: 1.0, dead_view_mode: noise}     # one view pure noise
     - {weight: 0.1, dead_view_fraction: 1.0, dead_view_mode: missing}   # one view missing
-    - {weight: 0.1, dropped_frame_p: 0.1}                               # frames missing from the views
+  online:              # the causal model for live use (`motionrnn smooth --online`): these settings over the above
+    bidirectional: false
+    taps: [0, -1]
 
 mlflow:
   tracking_uri: sqlite:///mlflow.db

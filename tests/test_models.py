@@ -165,3 +165,49 @@ def test_sign_invariant_loss_ignores_the_sign_per_joint():
     prediction = torch.tensor([[[[-1.0, 0, 0, 0], [0, 0.8, 0, 0]]]])
     assert sign_invariant_l1(prediction, target).item() == pytest.approx(0.2)
     assert quaternion_l1(prediction, target).item() == pytest.approx(2.2)
+
+
+def test_torch_forward_kinematics_equals_numpy(rng):
+    from motionrnn.geometry.kinematics import forward_kinematics as fk_numpy
+    from motionrnn.geometry.torch_quaternion import forward_kinematics as fk_torch
+
+    parents = [-1, 0, 1, 0, 3]
+    offsets = rng.normal(size=(5, 3))
+    q = random_quaternions(rng, (6, 5))
+    expected = fk_numpy(q, np.zeros((6, 3)), offsets, np.array(parents))
+    assert np.allclose(fk_torch(tensor(q), tensor(offsets), parents).numpy(), expected, atol=1e-12)
+
+
+def test_offline_taps_read_the_future_and_online_taps_stream(rng):
+    torch.manual_seed(0)
+    a, b = tensor(random_quaternions(rng, (1, 30, 3))), tensor(random_quaternions(rng, (1, 30, 3)))
+    valid = torch.ones(1, 30, dtype=torch.bool)
+    with pytest.raises(ValueError, match="future"):
+        Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1))
+    offline = Smoother(joints=3, hidden_size=8, taps=(-2, -1, 0, 1, 2), bidirectional=True).double()
+    assert offline.gate_size == 3 * 10
+    out, _ = offline(a, b, valid, valid)
+    assert out.shape == (1, 30, 3, 4) and torch.allclose(out.norm(dim=-1), torch.ones(1, 30, 3, dtype=torch.float64))
+    causal = Smoother(joints=3, hidden_size=8, taps=(0, -1, -2)).double()
+    whole, _ = causal(a, b, valid, valid)
+    state, parts = None, []
+    for t in range(30):
+        out, state = causal(a[:, t : t + 1], b[:, t : t + 1], valid[:, t : t + 1], valid[:, t : t + 1], state)
+        parts.append(out)
+    assert torch.allclose(torch.cat(parts, dim=1), whole, atol=1e-10)
+
+
+def test_offline_gate_can_average_over_time(rng):
+    """With all tap logits equal the gate's estimate is the mean over the window of both views,
+    so a model starts able to express a moving average (what Savitzky-Golay does)."""
+    torch.manual_seed(0)
+    model = Smoother(joints=1, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, features=False).double()
+    with torch.no_grad():
+        model.net.decoder.weight.zero_()
+        model.net.decoder.bias.zero_()
+    base = tensor(random_quaternions(rng, (1, 1, 1))).expand(1, 9, 1, 4).clone()
+    noisy = TQ.qnormalize(base + 0.01 * torch.randn(1, 9, 1, 4, dtype=torch.float64))
+    valid = torch.ones(1, 9, dtype=torch.bool)
+    out, _ = model(noisy, noisy, valid, valid)
+    window_mean = TQ.qnormalize(noisy[:, 3:6].sum(1))
+    assert torch.allclose(out[:, 4], window_mean, atol=1e-9)

@@ -12,10 +12,10 @@ joints: [CC_Base_Hip,
          CC_Base_Waist, CC_Base_Spine01, CC_Base_Spine02, CC_Base_NeckTwist01, CC_Base_NeckTwist02, CC_Base_Head,
          CC_Base_L_Clavicle, CC_Base_L_Upperarm, CC_Base_L_Forearm, CC_Base_L_Hand,
          CC_Base_R_Clavicle, CC_Base_R_Upperarm, CC_Base_R_Forearm, CC_Base_R_Hand]
-split:                 # this small subset: ~10 test motions (the paper's 90/5/5 suits a full release)
-  by: fraction
-  train: 0.7
-  validation: 0.1
-  test: 0.2
+split:                 # by performer, as S5 for Human3.6M: subject 6 (14 motions) is never trained on
+  by: subject
+  test: ["6"]
+  validation: ["1", "3"]
+# The random split of earlier reports: split: {by: fraction, train: 0.7, validation: 0.1, test: 0.2}
 unit_mm: 10.0        # millimetres per length unit of the files: Character Creator lengths are in cm
 on_bad_file: fail

@@ -12,6 +12,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import numpy as np
 import pytorch_lightning as pl
 from pytorch_lightning.callbacks import EarlyStopping, ModelCheckpoint
 from pytorch_lightning.loggers import MLFlowLogger
@@ -25,7 +26,18 @@ from motionrnn.models.smoother import FUSIONS
 from motionrnn.models.tasks import PredictorTask, SmootherTask
 
 log = logging.getLogger(__name__)
-TASKS = ("predictor", "smoother")
+TASKS = ("predictor", "smoother", "smoother_online")
+# The smoother's two models: the offline one (`smoother`, what `motionrnn smooth` uses) and the
+# causal one for live use (`smoother_online`: the `smoother` settings with `smoother.online` over them).
+SMOOTHERS = ("smoother", "smoother_online")
+
+
+def smoother_settings(cfg: dict, task: str) -> dict:
+    """The settings of one of the smoother's models."""
+    settings = {k: v for k, v in get(cfg, "smoother").items() if k != "online"}
+    if task == "smoother_online":
+        settings.update(get(cfg, "smoother.online"))
+    return settings
 
 
 def flatten(cfg: dict, prefix: str = "") -> dict[str, object]:
@@ -41,11 +53,14 @@ def task_config(cfg: dict, task: str) -> dict:
     if task not in TASKS:
         raise ConfigError("task", f"must be one of {TASKS}, got {task!r}")
     parts = {"seed": get(cfg, "seed"), "model": get(cfg, "model"), "optim": get(cfg, "optim"),
-             "trainer": get(cfg, "trainer"), task: get(cfg, task)}
+             "trainer": get(cfg, "trainer")}
     if task == "predictor":
+        parts["predictor"] = get(cfg, "predictor")
         parts["dataset"] = get(cfg, "prediction_dataset.name")
     else:
+        parts["smoother"] = smoother_settings(cfg, task)
         parts["dataset"] = get(cfg, "dataset.name")
+        parts["unit_mm"] = get(cfg, "dataset.unit_mm")
         parts["noise"] = get(cfg, "noise")
     return parts
 
@@ -76,7 +91,7 @@ def build(cfg: dict, task: str):
         data.setup()
         return data, PredictorTask(data.joints, get(cfg, "model"), pred, optim, data.joint_names, data.fps)
     noise = NoiseConfig.from_dict(get(cfg, "noise"))
-    smoother = dict(get(cfg, "smoother"))
+    smoother = smoother_settings(cfg, task)
     for key, allowed in (("fusion", FUSIONS), ("loss", tuple(LOSSES)), ("use_masks", (True, False, "auto"))):
         if smoother[key] not in allowed:
             raise ConfigError(f"smoother.{key}", f"must be one of {list(allowed)}, got {smoother[key]!r}")
@@ -84,9 +99,13 @@ def build(cfg: dict, task: str):
     if smoother["use_masks"] == "auto":
         smoother["use_masks"] = any(n.masks_frames for _, n in mix) if mix else noise.masks_frames
     data = SmoothingData(Path(paths["noisy"]), mix, smoother["window"], optim["batch_size"],
-                         trainer["steps_per_epoch"], trainer["val_stride"], seed)
+                         trainer["steps_per_epoch"], trainer["val_stride"], seed, smoother.get("augment"))
     data.setup()
-    return data, SmootherTask(data.joints, get(cfg, "model"), smoother, optim, data.joint_names, data.fps)
+    skeleton = None
+    if data.mean_offsets is not None:
+        skeleton = {"parents": data.parents,
+                    "offsets_m": (np.asarray(data.mean_offsets) * float(get(cfg, "dataset.unit_mm")) / 1000).tolist()}
+    return data, SmootherTask(data.joints, get(cfg, "model"), smoother, optim, data.joint_names, data.fps, skeleton)
 
 
 def git_commit() -> str:
@@ -186,7 +205,7 @@ def train(cfg: dict, task: str, out_dir: Path, report_path: Path | None = None, 
         raise UserError(f"{task}: {exc}; the run is marked failed in MLflow and no checkpoint of it is kept "
                         "beyond the last finite one (try a lower optim.lr)") from None
     wall = time.perf_counter() - started
-    frames_per_step = data.batch_size * (data.window if task == "smoother" else data.observed + data.predicted)
+    frames_per_step = data.batch_size * (data.observed + data.predicted if task == "predictor" else data.window)
     best = checkpoint.best_model_score
     report = {
         "task": task, "profile": trainer_cfg["profile"], "steps": int(trainer.global_step),

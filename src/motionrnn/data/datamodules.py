@@ -3,17 +3,22 @@
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
+import numpy as np
 import pytorch_lightning as pl
 import torch
 from torch.utils.data import DataLoader, Sampler
 
+from motionrnn.data.augment import Augmentation, find_symmetry
 from motionrnn.data.noise import NoiseConfig
 from motionrnn.data.windows import PredictionWindows, SmoothingWindows
 from motionrnn.errors import UserError
 from motionrnn.io.store import load_store
 from motionrnn.io.views import load_noisy_set
+
+log = logging.getLogger(__name__)
 
 
 class RandomWindows(Sampler):
@@ -76,9 +81,9 @@ class SmoothingData(pl.LightningDataModule):
     None); validation windows with the stored views of the validation split."""
 
     def __init__(self, noisy_dir: Path, mix: list[tuple[float, NoiseConfig]] | None, window: int, batch_size: int,
-                 steps_per_epoch: int, val_stride: int, seed: int):
+                 steps_per_epoch: int, val_stride: int, seed: int, augment: dict | None = None):
         super().__init__()
-        self.noisy_dir, self.mix, self.window = Path(noisy_dir), mix, window
+        self.noisy_dir, self.mix, self.window, self.augment_cfg = Path(noisy_dir), mix, window, augment or {}
         self.batch_size, self.steps_per_epoch, self.val_stride, self.seed = batch_size, steps_per_epoch, val_stride, seed
 
     def setup(self, stage: str | None = None):
@@ -87,7 +92,15 @@ class SmoothingData(pl.LightningDataModule):
         self.joints = train.clean[0].shape[1]
         # Sets written before the skeleton was recorded lack these; inference then says so.
         self.joint_names, self.fps = info.get("joint_names"), info.get("fps")
-        self.train = SmoothingWindows(train, self.window, mix=self.mix, seed=self.seed)
+        self.parents, self.mean_offsets = info.get("parents"), info.get("mean_offsets")
+        self.symmetry = None
+        if self.mean_offsets is not None and (self.augment_cfg.get("mirror", 0) > 0 or self.augment_cfg.get("heading")):
+            self.symmetry = find_symmetry(self.joint_names, np.asarray(self.mean_offsets), np.asarray(self.parents))
+            if self.symmetry is None:
+                log.warning("no left/right symmetry found in the skeleton: mirroring and heading augmentation off")
+        augment = Augmentation(float(self.augment_cfg.get("mirror", 0.0)), tuple(self.augment_cfg.get("speed", (1.0, 1.0))),
+                               bool(self.augment_cfg.get("heading", False)), self.symmetry)
+        self.train = SmoothingWindows(train, self.window, mix=self.mix, seed=self.seed, augment=augment)
         self.val = SmoothingWindows(val, self.window, stride=self.val_stride)
         self._train_loader, self._val_loader = _loaders(self.train, self.val, self.batch_size,
                                                         self.steps_per_epoch, self.seed)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from motionrnn.data.noise import NoiseConfig, NoisySet, synthesize_set
 from motionrnn.data.splits import SPLITS
 from motionrnn.io.views import save_noisy_set
@@ -20,6 +22,8 @@ def write_noisy_splits(motions: list[Motion], splits: dict[str, list[str]], nois
         chosen = [by_name[n] for n in splits[split]]
         sets[split] = synthesize_set([m.name for m in chosen], [m.rotations for m in chosen], noise, seed)
         # The skeleton travels with the views, and from them into the trained checkpoint.
-        info = {"dataset": dataset, "split": split, "joint_names": list(chosen[0].skeleton.names), "fps": chosen[0].fps}
+        info = {"dataset": dataset, "split": split, "joint_names": list(chosen[0].skeleton.names), "fps": chosen[0].fps,
+                "parents": chosen[0].skeleton.parents.tolist(),
+                "mean_offsets": np.mean([m.skeleton.offsets for m in chosen], axis=0).tolist()}
         save_noisy_set(Path(out_dir) / f"{split}.npz", sets[split], info=info)
     return sets

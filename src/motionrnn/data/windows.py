@@ -6,6 +6,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
+from motionrnn.data.augment import Augmentation
 from motionrnn.data.noise import NoiseConfig, NoisySet, synthesize_pair
 
 
@@ -43,11 +44,15 @@ class SmoothingWindows(Dataset):
     fresh views: a noise model drawn from the mix by weight, then two views of the window's clean
     frames from it (its per-motion bias and scales drawn anew), so that a model sees as many noise
     draws as windows. The generator is reseeded by ``set_epoch`` from (seed, epoch): a run repeats.
+    With ``augment`` too, the clean window itself is first mirrored, sped up or slowed down, or
+    turned (``motionrnn.data.augment``), and the views are drawn from it.
     """
 
     def __init__(self, data: NoisySet, length: int = 60, stride: int = 1,
-                 mix: list[tuple[float, NoiseConfig]] | None = None, seed: int = 0):
+                 mix: list[tuple[float, NoiseConfig]] | None = None, seed: int = 0,
+                 augment: Augmentation | None = None):
         self.length, self.seed = length, seed
+        self.augment = augment if mix and augment is not None and augment.active else None
         self.index = window_index([len(c) for c in data.clean], length, stride)
         self.mix = mix
         if mix:
@@ -69,13 +74,17 @@ class SmoothingWindows(Dataset):
     def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
         motion, start = self.index[i]
         span = slice(start, start + self.length)
+        target = self.clean[motion][span]
         if self.mix:
+            clean = self.clean_np[motion][span]
+            if self.augment is not None:
+                clean = self.augment.window(self.clean_np[motion], int(start), self.length, self.rng)
+                target = torch.as_tensor(clean, dtype=torch.float32)
             noise = self.mix[self.rng.choice(len(self.mix), p=self.mix_p)][1]
-            a, b = synthesize_pair(self.clean_np[motion][span], noise, self.rng)
+            a, b = synthesize_pair(clean, noise, self.rng)
             views = [torch.as_tensor(x, dtype=torch.float32) for x in (a.rotations, b.rotations)]
             valid = [torch.as_tensor(a.valid), torch.as_tensor(b.valid)]
         else:
             views = [v[span] for v in self.views[motion]]
             valid = [v[span] for v in self.valid[motion]]
-        return {"view_a": views[0], "view_b": views[1], "valid_a": valid[0], "valid_b": valid[1],
-                "target": self.clean[motion][span]}
+        return {"view_a": views[0], "view_b": views[1], "valid_a": valid[0], "valid_b": valid[1], "target": target}

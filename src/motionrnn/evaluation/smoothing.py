@@ -43,6 +43,10 @@ CLASSICAL: dict[str, tuple[Method, dict[str, list]]] = {
                     {"cutoff_hz": [2.0, 4.0, 8.0]}),
 }
 
+# The methods that read no future frame: they can run on a live stream.
+CAUSAL = ("noisy_a", "noisy_b", "view_mean", "norm_gate", "one_euro", "kalman_forward")
+METRICS = ("l1", "geodesic_deg", "mpjpe_mm", "accel_error")
+
 FIXED: dict[str, Method] = {
     "noisy_a": lambda a, b, fps: a.rotations,
     "noisy_b": lambda a, b, fps: b.rotations,
@@ -80,16 +84,36 @@ def position_errors(estimate: np.ndarray, truth: np.ndarray, skeleton: Skeleton,
     return mpjpe, float(np.linalg.norm(accel, axis=-1).mean()) if len(accel) else float("nan")
 
 
-def evaluate_set(data: NoisySet, methods: dict[str, Callable], skeletons: dict[str, Skeleton], unit_mm: float):
-    """Rows (motion, method, l1, geodesic_deg, mpjpe_mm, accel_error) and the estimates."""
+def motion_metrics(estimate: np.ndarray, truth: np.ndarray, skeleton: Skeleton, unit_mm: float) -> dict[str, float]:
+    """The four metrics of one estimate of one motion."""
+    mpjpe, accel = position_errors(estimate, truth, skeleton, unit_mm)
+    return {"l1": l1_distance(estimate, truth), "geodesic_deg": geodesic_deg(estimate, truth), "mpjpe_mm": mpjpe,
+            "accel_error": accel}
+
+
+def evaluate_set(data: NoisySet, methods: dict[str, Callable], skeletons: dict[str, Skeleton], unit_mm: float,
+                 per_metric: dict[tuple[str, str], Callable] | None = None):
+    """Rows (motion, method, l1, geodesic_deg, mpjpe_mm, accel_error) and the estimates.
+    ``per_metric`` maps (method, metric) to a function tuned for that metric: the method's value
+    of each metric then comes from its own function (the L1 one's estimate is kept)."""
     rows, estimates = [], {}
+    tuned: dict[str, dict[str, Callable]] = {}
+    for (name, metric), run in (per_metric or {}).items():
+        tuned.setdefault(name, {})[metric] = run
     for name, clean, (a, b) in zip(data.names, data.clean, data.views):
+        skeleton = skeletons[name]
         for method, run in methods.items():
             est = run(a, b)
             estimates[(name, method)] = est
-            mpjpe, accel = position_errors(est, clean, skeletons[name], unit_mm)
-            rows.append({"motion": name, "method": method, "l1": l1_distance(est, clean),
-                         "geodesic_deg": geodesic_deg(est, clean), "mpjpe_mm": mpjpe, "accel_error": accel})
+            rows.append({"motion": name, "method": method, **motion_metrics(est, clean, skeleton, unit_mm)})
+        for method, runs in tuned.items():
+            row = {"motion": name, "method": method}
+            for metric, run in runs.items():
+                est = run(a, b)
+                row[metric] = motion_metrics(est, clean, skeleton, unit_mm)[metric]
+                if metric == "l1":
+                    estimates[(name, method)] = est
+            rows.append(row)
     return rows, estimates
 
 
@@ -98,7 +122,7 @@ def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:
     out = {}
     for method in dict.fromkeys(r["method"] for r in rows):
         mine = [r for r in rows if r["method"] == method]
-        out[method] = {k: round(float(np.mean([r[k] for r in mine])), 5) for k in ("l1", "geodesic_deg", "mpjpe_mm", "accel_error")}
+        out[method] = {k: round(float(np.mean([r[k] for r in mine])), 5) for k in METRICS}
     return out
 
 

@@ -5,25 +5,19 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from motionrnn.geometry.torch_quaternion import qnormalize, sign_aligned_mean
+from motionrnn.geometry.torch_quaternion import qnormalize, sign_aligned_mean, sign_free_l1
 from motionrnn.models.network import RecurrentEncoderDecoder
 
 FUSIONS = ("none", "mean", "gate")
-# The gate's candidates per joint: view A and view B at this frame and at the previous one. The
-# previous frames let a causal model bridge a frame that is lost in both views (or lost in the
-# only usable view) without feeding back its own output.
-CANDIDATES = 4
+# The causal default: view A and view B at this frame and at the previous one. The previous frames
+# let a causal model bridge a frame that is lost in both views without feeding back its output.
+CAUSAL_TAPS = (0, -1)
 
 
 def _shifted(x: torch.Tensor, before: torch.Tensor | None) -> torch.Tensor:
     """x one frame later along time (dim 1): frame t holds frame t - 1. The first frame takes
     ``before`` (the last frame of the previous chunk when streaming), or repeats itself."""
     return torch.cat([x[:, :1] if before is None else before, x[:, :-1]], dim=1)
-
-
-def _sign_free_l1(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-    """Per quaternion, the L1 distance between a and the nearer of b and -b."""
-    return torch.minimum((a - b).abs().sum(-1), (a + b).abs().sum(-1))
 
 
 def reliability_features(view_a, view_b, valid_a, valid_b, previous) -> torch.Tensor:
@@ -36,11 +30,22 @@ def reliability_features(view_a, view_b, valid_a, valid_b, previous) -> torch.Te
     unit_a, unit_b = qnormalize(view_a), qnormalize(view_b)
     features = [
         (view_a.norm(dim=-1) - 1).abs(), (view_b.norm(dim=-1) - 1).abs(),
-        _sign_free_l1(unit_a, qnormalize(prev_a)), _sign_free_l1(unit_b, qnormalize(prev_b)),
-        _sign_free_l1(unit_a, unit_b),
+        sign_free_l1(unit_a, qnormalize(prev_a)), sign_free_l1(unit_b, qnormalize(prev_b)),
+        sign_free_l1(unit_a, unit_b),
     ]
     held = [valid_a, valid_b, valid_a & prev_valid_a, valid_b & prev_valid_b, valid_a & valid_b]
     return torch.stack([torch.where(h[..., None], f, torch.ones_like(f)) for f, h in zip(features, held)], dim=-1)
+
+
+def _tapped(x: torch.Tensor, history: torch.Tensor, taps: tuple[int, ...], pad_value) -> torch.Tensor:
+    """x (B, T, ...) read at t + d for every tap d: (B, T, len(taps), ...). Frames before the
+    sequence come from ``history`` (the last frames of the previous chunk, or padding), frames
+    after it are padding; padding carries ``pad_value`` (zeros, or invalid for masks)."""
+    before, after = max(0, -min(taps)), max(0, max(taps))
+    tail = torch.full((x.shape[0], after) + x.shape[2:], pad_value, dtype=x.dtype, device=x.device)
+    padded = torch.cat([history[:, history.shape[1] - before:], x, tail], dim=1)
+    time = x.shape[1]
+    return torch.stack([padded[:, before + d : before + d + time] for d in taps], dim=2)
 
 
 class Smoother(nn.Module):
@@ -50,25 +55,35 @@ class Smoother(nn.Module):
 
     - ``none``: the decoder outputs the frame itself (the paper's form);
     - ``mean``: a correction added to the sign-aligned mean of the views, then normalised;
-    - ``gate``: per joint, softmax weights over the views at this frame and the previous one
-      (masked frames excluded) average the unit candidates, then a correction is added and the
-      result normalised. The estimate takes the sign of the candidate it trusts most: that is a
-      view's own sign, never one borrowed from a lost-tracking spike.
+    - ``gate``: per joint, softmax weights over candidates, views A and B at frame t + d for every
+      tap d in ``taps`` (frames a view lacks excluded), average the unit candidates; a correction
+      is added and the result normalised. With taps around t (an offline model) the weights can
+      express a smoothing kernel that adapts per joint and frame, and drop lost frames; the
+      correction can then remove what no average removes. The estimate takes the sign of the
+      candidate it trusts most: a view's own sign, never one borrowed from a lost-tracking spike.
 
-    ``bidirectional`` reads whole windows both ways (offline only); the default causal model can
-    run online, one frame (or chunk) at a time: the returned state carries the recurrent state and
-    the last input frame, so that chunked and whole-motion results agree.
+    ``bidirectional`` reads whole windows both ways and may use future taps (offline only). The
+    causal model (taps <= 0) runs online, one frame or chunk at a time: the returned state carries
+    the recurrent state and the last input frames, so that chunked and whole-motion results agree.
     """
 
     def __init__(self, joints: int, hidden_size: int, num_layers: int = 2, cell: str = "lstm",
-                 fusion: str = "gate", features: bool = True, bidirectional: bool = False, use_masks: bool = False):
+                 fusion: str = "gate", features: bool = True, bidirectional: bool = False, use_masks: bool = False,
+                 taps: tuple[int, ...] = CAUSAL_TAPS):
         super().__init__()
         if fusion not in FUSIONS:
             raise ValueError(f"fusion must be one of {FUSIONS}, got {fusion!r}")
-        self.joints, self.fusion, self.features = joints, fusion, features
+        taps = tuple(int(d) for d in taps)
+        if not taps or 0 not in taps or len(set(taps)) != len(taps):
+            raise ValueError(f"taps must be distinct frame offsets including 0, got {list(taps)}")
+        if max(taps) > 0 and not bidirectional:
+            raise ValueError(f"taps {list(taps)} read future frames: only a bidirectional (offline) smoother may")
+        self.joints, self.fusion, self.features, self.taps = joints, fusion, features, taps
         self.use_masks, self.bidirectional = use_masks, bidirectional
+        self.history = max(1, -min(taps))  # input frames a stream carries into its next chunk
         inputs = 8 * joints + (2 if use_masks else 0) + (5 * joints if features else 0)
-        self.gate_size = CANDIDATES * joints if fusion == "gate" else 0
+        candidates = 2 * len(taps)
+        self.gate_size = candidates * joints if fusion == "gate" else 0
         self.net = RecurrentEncoderDecoder(inputs, 4 * joints + self.gate_size, hidden_size, num_layers, cell,
                                            bidirectional)
         if fusion != "none":
@@ -76,37 +91,48 @@ class Smoother(nn.Module):
                 self.net.decoder.weight.mul_(0.1)
                 self.net.decoder.bias.zero_()
                 if fusion == "gate":
-                    self.net.decoder.bias.view(-1)[4 * joints :].view(joints, CANDIDATES)[:, 2:] = -3.0
+                    logits = self.net.decoder.bias.view(-1)[4 * joints :].view(joints, len(taps), 2)
+                    logits[:, [k for k, d in enumerate(taps) if d != 0]] = -3.0
 
     def forward(self, view_a: torch.Tensor, view_b: torch.Tensor, valid_a: torch.Tensor, valid_b: torch.Tensor,
                 state=None):
         batch, time = view_a.shape[:2]
-        rnn_state, last = state if state is not None else (None, (None,) * 4)
         inputs = (view_a, view_b, valid_a, valid_b)
-        previous = tuple(_shifted(x, before) for x, before in zip(inputs, last))
+        if state is None:  # nothing before the first frame: invalid padding, and no jump at frame 0
+            rnn_state = None
+            history = tuple(torch.zeros((batch, self.history) + x.shape[2:], dtype=x.dtype, device=x.device)
+                            for x in inputs)
+            previous = tuple(_shifted(x, None) for x in inputs)
+        else:
+            rnn_state, history = state
+            previous = tuple(_shifted(x, h[:, -1:]) for x, h in zip(inputs, history))
         parts = [view_a.reshape(batch, time, -1), view_b.reshape(batch, time, -1)]
         if self.use_masks:
             parts += [valid_a[..., None].to(view_a.dtype), valid_b[..., None].to(view_a.dtype)]
         if self.features:
             parts.append(reliability_features(*inputs, previous).reshape(batch, time, -1))
         out, rnn_state = self.net(torch.cat(parts, dim=-1), rnn_state)
-        state = (rnn_state, tuple(x[:, -1:] for x in inputs))
+        state = (rnn_state, tuple(torch.cat([h, x], dim=1)[:, -self.history:] for x, h in zip(inputs, history)))
         correction = out[..., : 4 * self.joints].reshape(batch, time, self.joints, 4)
         if self.fusion == "none":
             return correction, state
         if self.fusion == "mean":
             return qnormalize(correction + sign_aligned_mean(view_a, view_b, valid_a, valid_b)), state
-        logits = out[..., 4 * self.joints :].reshape(batch, time, self.joints, CANDIDATES)
-        return self._gate(inputs, previous, logits, correction), state
+        logits = out[..., 4 * self.joints :].reshape(batch, time, self.joints, len(self.taps) * 2)
+        return self._gate(inputs, history, logits, correction), state
 
-    @staticmethod
-    def _gate(inputs, previous, logits, correction):
-        (view_a, view_b, valid_a, valid_b), (prev_a, prev_b, prev_valid_a, prev_valid_b) = inputs, previous
-        candidates = torch.stack([qnormalize(view_a), qnormalize(view_b), qnormalize(prev_a), qnormalize(prev_b)],
-                                 dim=-2)                                              # (B, T, J, 4, 4)
-        held = torch.stack([valid_a, valid_b, prev_valid_a, prev_valid_b], dim=-1)    # (B, T, 4)
+    def _gate(self, inputs, history, logits, correction):
+        view_a, view_b, valid_a, valid_b = inputs
+        hist_a, hist_b, hist_va, hist_vb = history
+        hist_a, hist_b = qnormalize(hist_a), qnormalize(hist_b)
+        # (B, T, taps, J, 4) -> candidates (B, T, J, 2 * taps, 4), ordered tap by tap, A before B
+        cand_a = _tapped(qnormalize(view_a), hist_a, self.taps, 0.0)
+        cand_b = _tapped(qnormalize(view_b), hist_b, self.taps, 0.0)
+        candidates = torch.stack([cand_a, cand_b], dim=3).flatten(2, 3).transpose(2, 3)
+        held_a, held_b = _tapped(valid_a, hist_va, self.taps, False), _tapped(valid_b, hist_vb, self.taps, False)
+        held = torch.stack([held_a, held_b], dim=3).flatten(2, 3)                     # (B, T, 2 * taps)
         logits = logits.masked_fill(~held[:, :, None, :], -1e4)
-        weights = torch.softmax(logits, dim=-1)                                      # (B, T, J, 4)
+        weights = torch.softmax(logits, dim=-1)                                      # (B, T, J, C)
         trusted = torch.gather(candidates, -2, weights.argmax(-1)[..., None, None].expand(-1, -1, -1, 1, 4))
         signs = torch.where((candidates * trusted).sum(-1, keepdim=True) < 0, -1.0, 1.0)
         fused = qnormalize((weights[..., None] * signs * candidates).sum(-2))

@@ -7,7 +7,7 @@ import time
 import pytorch_lightning as pl
 import torch
 
-from motionrnn.models.losses import LOSSES, quaternion_l1
+from motionrnn.models.losses import LOSSES, PoseLoss, quaternion_l1
 from motionrnn.models.predictor import Predictor
 from motionrnn.models.smoother import Smoother
 
@@ -72,15 +72,25 @@ class PredictorTask(_Task):
 
 
 class SmootherTask(_Task):
-    """``joint_names`` and ``fps`` describe the training data, for inference on new files."""
+    """``joint_names`` and ``fps`` describe the training data, for inference on new files;
+    ``skeleton`` ({"parents", "offsets_m"}: the training data's mean skeleton, in metres) serves
+    the position and acceleration terms of the loss (``smoother.position_weight``,
+    ``smoother.acceleration_weight``)."""
 
     def __init__(self, joints: int, model: dict, smoother: dict, optim: dict,
-                 joint_names: list[str] | None = None, fps: float | None = None):
+                 joint_names: list[str] | None = None, fps: float | None = None, skeleton: dict | None = None):
         super().__init__(optim)
         self.save_hyperparameters()
         self.model = Smoother(joints, model["hidden_size"], model["num_layers"], model["cell"], smoother["fusion"],
-                              smoother["features"], smoother["bidirectional"], smoother["use_masks"])
+                              smoother["features"], smoother["bidirectional"], smoother["use_masks"],
+                              tuple(smoother.get("taps", (0, -1))))
         self.train_loss = LOSSES[smoother["loss"]]
+        weights = (smoother.get("position_weight", 0.0), smoother.get("acceleration_weight", 0.0))
+        self.pose_loss = None
+        if any(w > 0 for w in weights):
+            if skeleton is None:
+                raise ValueError("position or acceleration loss terms need the training data's skeleton")
+            self.pose_loss = PoseLoss(torch.tensor(skeleton["offsets_m"]), skeleton["parents"], *weights)
 
     def on_train_epoch_start(self):
         datamodule = getattr(self.trainer, "datamodule", None)
@@ -92,11 +102,18 @@ class SmootherTask(_Task):
         return out
 
     def training_step(self, batch, batch_idx):
-        loss = self.train_loss(self._estimate(batch), batch["target"])
+        estimate = self._estimate(batch)
+        loss = self.train_loss(estimate, batch["target"])
+        if self.pose_loss is not None:
+            loss = loss + self.pose_loss(estimate, batch["target"])
         self._log_train(loss, batch["target"].shape[0] * batch["target"].shape[1])
         return loss
 
     def validation_step(self, batch, batch_idx):
-        # Checkpoints are chosen on the paper's Eq. 1, whatever the training loss.
-        loss = quaternion_l1(self._estimate(batch), batch["target"])
+        # Checkpoints are chosen on the paper's Eq. 1 plus the pose terms of the training loss,
+        # whatever the rotation term: what the user sees counts in the choice too.
+        estimate = self._estimate(batch)
+        loss = quaternion_l1(estimate, batch["target"])
+        if self.pose_loss is not None:
+            loss = loss + self.pose_loss(estimate, batch["target"])
         self.log("val_loss", loss, on_epoch=True, prog_bar=True, batch_size=batch["target"].shape[0], sync_dist=True)

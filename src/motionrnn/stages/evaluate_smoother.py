@@ -6,7 +6,7 @@ from __future__ import annotations
 import torch
 
 from motionrnn.config import get, load_params
-from motionrnn.evaluation.evaluate import evaluate_smoother
+from motionrnn.evaluation.smoothing_report import evaluate_smoother
 from motionrnn.stages import run_stage
 from motionrnn.tracking import log_evaluation
 

@@ -1,0 +1,149 @@
+"""The smoother's evaluation from the files a configuration names: every method on the whole test
+motions under the paper's noise and a realistic one, the learned models against the best
+classical methods with paired bootstrap intervals, the dead-view case, tables and figures. The
+work of the evaluate_smoother stage, shared with the experiment app's sweep jobs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from motionrnn.config import get
+from motionrnn.data.noise import NoiseConfig, synthesize_set
+from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, choose_parameters,
+                                            dead_view_limitation, evaluate_set, plot_frames, plot_l1_distribution,
+                                            plot_per_motion_l1, rows_csv, summarize)
+from motionrnn.evaluation.statistics import compare_methods, comparison_table
+from motionrnn.inference import smooth_views
+from motionrnn.io.files import write_text
+from motionrnn.io.store import load_store
+from motionrnn.io.views import load_noisy_set
+from motionrnn.models.tasks import SmootherTask
+from motionrnn.tracking import flat_metrics
+from motionrnn.training import SMOOTHERS
+
+METRIC_LABELS = {"l1": "L1 (Eq. 1)", "geodesic_deg": "geodesic (deg)", "mpjpe_mm": "MPJPE (mm)",
+                 "accel_error": "acceleration error (mm/frame²)"}
+
+
+def load_smoother(path: Path):
+    """A function (view A, view B) -> estimate over a whole motion, from a checkpoint."""
+    model = SmootherTask.load_from_checkpoint(path, map_location="cpu").model.eval()
+    return lambda a, b: smooth_views(model, a.rotations, b.rotations, a.valid, b.valid)
+
+
+def learned_methods(cfg: dict) -> dict[str, tuple[str, object]]:
+    """The trained smoothers found under paths.models: method name -> (task, smooth function).
+    The offline model is named after its cell (``lstm``), the causal one ``<cell>_online``."""
+    cell, models = get(cfg, "model.cell"), Path(get(cfg, "paths.models"))
+    names = {"smoother": cell, "smoother_online": f"{cell}_online"}
+    return {names[task]: (task, load_smoother(models / task / "best.ckpt"))
+            for task in SMOOTHERS if (models / task / "best.ckpt").is_file()}
+
+
+def best_classical(summary: dict, metric: str, causal_only: bool) -> str:
+    """The classical method with the lowest mean ``metric`` (among the causal ones if asked)."""
+    pool = [m for m in CLASSICAL if not causal_only or m in CAUSAL]
+    return min(pool, key=lambda m: summary[m][metric])
+
+
+def summary_table(summary: dict, learned: list[str]) -> str:
+    lines = ["| method | kind | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |",
+             "|---|---|" + "---|" * len(METRICS)]
+    for method, values in sorted(summary.items(), key=lambda kv: kv[1]["l1"]):
+        kind = "learned" if method in learned else "view" if method in FIXED else "classical"
+        kind += ", causal" if method in CAUSAL or method.endswith("_online") else ", offline"
+        if method in learned:
+            method = f"**{method}**"
+        cells = [f"{values[m]:.3f}" if m == "l1" else f"{values[m]:.2f}" for m in METRICS]
+        lines.append(f"| {method} | {kind} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _comparisons(rows: list[dict], summary: dict, learned: dict, seed: int) -> list[dict]:
+    """Per learned model and metric: the paired difference to the best classical method on that
+    metric (the best causal one for the online model), per test motion, with a bootstrap interval."""
+    out = []
+    for name, (task, _) in learned.items():
+        causal = task == "smoother_online"
+        for metric in METRICS:
+            rival = best_classical(summary, metric, causal)
+            out.append({"model": name, "rival": rival, "metric": metric,
+                        **compare_methods(rows, name, rival, metric, seed=seed)})
+    return out
+
+
+def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
+    """Every method on the whole test motions under the paper's noise (the views of
+    synthesize_noise) and the realistic noise (``evaluation.realistic_noise``, drawn here with the
+    same seed), classical parameters chosen on the validation split under the same noise, for the
+    trained smoothers under paths.models; written to paths.reports/smoothing. Returns that folder
+    and the flat metrics."""
+    dataset, seed = get(cfg, "dataset"), get(cfg, "seed")
+    realistic = NoiseConfig.from_dict(get(cfg, "evaluation.realistic_noise"), "evaluation.realistic_noise")
+    motions, _ = load_store(Path(get(cfg, "paths.resampled")) / f"{dataset['name']}.npz")
+    skeletons = {m.name: m.skeleton for m in motions}
+    fps, unit_mm = motions[0].fps, float(dataset.get("unit_mm", 1.0))
+    noisy = Path(get(cfg, "paths.noisy"))
+    test, _ = load_noisy_set(noisy / "test.npz")
+    validation, _ = load_noisy_set(noisy / "validation.npz")
+    learned = learned_methods(cfg)
+    out = Path(get(cfg, "paths.reports")) / "smoothing"
+    forms = {
+        "paper": ("the paper's noise", test, validation),
+        "realistic": ("realistic noise (" + ", ".join(f"{k} {v}" for k, v in get(cfg, "evaluation.realistic_noise").items()
+                                                       if v != getattr(NoiseConfig(), k)) + ")",
+                      synthesize_set(test.names, test.clean, realistic, seed),
+                      synthesize_set(validation.names, validation.clean, realistic, seed)),
+    }
+    text = [f"# Smoothing on the test split of {dataset['name']} ({len(test)} whole motions)\n\n"
+            f"Test motions: {', '.join(test.names)}.\n\n"
+            "Classical parameters are chosen on the validation split under the same noise, separately for each "
+            "metric: each column shows a method with the parameters that minimise that column's metric. The learned "
+            "models are one checkpoint each (chosen on validation). Paired differences are learned minus the best "
+            "classical method on that metric (the best causal one for the online model), per test motion; the "
+            "interval is a 95% percentile bootstrap of their mean over motions.\n"]
+    metrics, csv_rows = {}, []
+    first_estimates = None
+    for key, (title, test_set, val_set) in forms.items():
+        chosen = choose_parameters(val_set, fps, skeletons, unit_mm)
+        methods = {name: (lambda a, b, f=f: f(a, b, fps)) for name, f in FIXED.items()}
+        per_metric = {}
+        for name, (method, _) in CLASSICAL.items():
+            for metric in METRICS:
+                per_metric[(name, metric)] = lambda a, b, m=method, p=chosen[metric][name]: m(a, b, fps, **p)
+        for name, (_, smooth) in learned.items():
+            methods[name] = smooth
+        rows, estimates = evaluate_set(test_set, methods, skeletons, unit_mm, per_metric)
+        summary = summarize(rows)
+        comparisons = _comparisons(rows, summary, learned, seed)
+        for r in rows:
+            csv_rows.append({"noise": key, **r})
+        write_text(out / f"metrics_{key}.json" if key != "paper" else out / "metrics.json",
+                   json.dumps({"methods": summary, "comparisons": comparisons}, indent=2) + "\n")
+        text += [f"\n## {title}\n\n", summary_table(summary, list(learned)), "\n", comparison_table(comparisons),
+                 "\nParameters chosen per metric: "
+                 + "; ".join(f"{metric}: " + ", ".join(f"{k} {v}" for k, v in chosen[metric].items()) for metric in METRICS)
+                 + "\n"]
+        metrics.update(flat_metrics(summary, f"test_{key}" if key != "paper" else "test"))
+        if key == "paper":
+            first_estimates, paper_rows = estimates, rows
+
+    limitation = {name: dead_view_limitation(test, smooth, seed, name) for name, (_, smooth) in learned.items()}
+    write_text(out / "limitation.json", json.dumps(limitation, indent=2) + "\n")
+    write_text(out / "per_motion.csv", rows_csv(csv_rows))
+    text += ["\n## One view dead (the paper's stated limitation), paper noise\n\n",
+             "| model | case | view A L1 | smoother L1 | ratio |\n|---|---|---|---|---|\n"]
+    text += [f"| {name} | {case} | {v['view_a_l1']:.3f} | {v[f'{name}_l1']:.3f} | {v['ratio']:.2f} |\n"
+             for name, cases in limitation.items() for case, v in cases.items()]
+    write_text(out / "table.md", "".join(text))
+    metrics.update(flat_metrics(limitation, "test_dead_view"))
+
+    headline = next(iter(learned), "view_mean")
+    plot_per_motion_l1(paper_rows, headline, out / "per_motion_l1.png")
+    plot_l1_distribution(paper_rows, headline, out / "l1_distribution.png")
+    a, b = test.views[0]
+    plot_frames(test.clean[0], a, b, first_estimates[(test.names[0], headline)], skeletons[test.names[0]],
+                out / "frames.png", f"{test.names[0]}: ground truth, views A and B, {headline} estimate")
+    return out, metrics
+
