@@ -21,9 +21,9 @@ import numpy as np
 
 from motionrnn.geometry.quaternion import make_continuous, qnormalize, sign_aligned_mean
 
-# Prior of a filter started from one frame: quaternion variance 1 accepts any first measurement,
-# velocity variance 25 (components per second squared) any human joint speed.
-_START_VARIANCE = (1.0, 25.0)
+# Prior of a filter started without a measurement: quaternion variance 1 accepts any first
+# measurement; velocity variance (components per second, squared) of a start or restart.
+_START_VARIANCE = (1.0, 4.0)
 _PATIENCE = 2
 _MAX_SPEED = 10.0  # quaternion components per second: about 1100 deg/s
 
@@ -103,11 +103,19 @@ def _filter(views: np.ndarray, usable: np.ndarray, fps: float, q: float, r: floa
     return prior, posterior
 
 
-def _start(views: np.ndarray, usable: np.ndarray):
-    """A vague prior at the first frame: the sign-aligned mean of the views usable there, at rest."""
+def _start(views: np.ndarray, usable: np.ndarray, r: float, gate: float):
+    """The prior of the first frame, at rest: the mean of the views where they agree there (or
+    the one view usable there), as certain as one measurement; where they disagree, view A (a
+    dead view A is left within frames: the gate then rejects both views, and the filter restarts
+    at the continuous one); where neither is usable, the identity, vague."""
     joints = views.shape[2]
-    xq = sign_aligned_mean(views[0, 0], views[1, 0], usable[0, 0], usable[1, 0])
-    return xq, np.zeros((joints, 4)), np.full(joints, _START_VARIANCE[0]), np.zeros(joints), np.full(joints, _START_VARIANCE[1])
+    first, second = views[:, 0]
+    ok_a, ok_b = usable[:, 0]
+    dot = np.sum(first * second, -1)
+    agree = np.sum(first**2, -1) + np.sum(second**2, -1) - 2 * np.abs(dot) <= 2 * (gate * r) ** 2
+    xq = sign_aligned_mean(first, second, ok_a, ok_b & (agree | ~ok_a))
+    p00 = np.where(ok_a | ok_b, r * r, _START_VARIANCE[0])
+    return xq, np.zeros((joints, 4)), p00, np.zeros(joints), np.full(joints, _START_VARIANCE[1])
 
 
 def _prepare(a, b, valid_a, valid_b, norm_tolerance):
@@ -122,21 +130,20 @@ def _output(q: np.ndarray) -> np.ndarray:
 
 def kalman_forward(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: np.ndarray, fps: float,
                    q: float, r: float, gate: float, norm_tolerance: float | None = None) -> np.ndarray:
-    """Causal: each frame's estimate uses that frame and earlier ones only. Starts from a vague
-    prior on the first frame (a dead view can mislead the first frames until the gate settles)."""
+    """Causal: each frame's estimate uses that frame and earlier ones only."""
     views, usable = _prepare(a, b, valid_a, valid_b, norm_tolerance)
-    _, posterior = _filter(views, usable, fps, q, r, gate, _start(views, usable))
+    _, posterior = _filter(views, usable, fps, q, r, gate, _start(views, usable, r, gate))
     return _output(posterior.q)
 
 
 def kalman_rts(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: np.ndarray, fps: float,
                q: float, r: float, gate: float, norm_tolerance: float | None = None) -> np.ndarray:
     """Offline: the forward filter and the Rauch-Tung-Striebel backward pass. The forward filter
-    starts from the prior that a filter run backwards in time (from a vague start at the last
-    frame) predicts for the first frame, so that the gate is settled from the first frame on."""
+    starts from the prior that a filter run backwards in time (from the last frame) predicts for
+    the first frame, so that the gate is settled from the first frame on."""
     views, usable = _prepare(a, b, valid_a, valid_b, norm_tolerance)
     backward = views[:, ::-1], usable[:, ::-1]
-    prior, _ = _filter(*backward, fps, q, r, gate, _start(*backward))
+    prior, _ = _filter(*backward, fps, q, r, gate, _start(*backward, r, gate))
     prior, post = _filter(views, usable, fps, q, r, gate, prior.get(-1, reverse=True))
     dt = 1.0 / fps
     sq, sv = post.q.copy(), post.v.copy()

@@ -10,7 +10,7 @@ from typing import Callable
 
 import numpy as np
 
-from motionrnn.baselines import filters
+from motionrnn.baselines import filters, kalman
 from motionrnn.data.noise import NoisySet, NoisyView
 from motionrnn.evaluation.metrics import l1_distance
 from motionrnn.geometry.kinematics import forward_kinematics
@@ -27,6 +27,10 @@ def _views(a: NoisyView, b: NoisyView):
     return a.rotations, b.rotations, a.valid, b.valid
 
 
+# q: acceleration spectral density (components^2 / s^3); r: measurement noise (components);
+# gate: Mahalanobis distance beyond which a view is dropped for a frame and joint.
+KALMAN_GRID = {"q": [10.0, 100.0], "r": [0.005, 0.01, 0.02], "gate": [3.0, 5.0], "norm_tolerance": [0.2]}
+
 CLASSICAL: dict[str, tuple[Method, dict[str, list]]] = {
     "median_mean": (lambda a, b, fps, size: filters.fuse(filters.median(a.rotations, size), filters.median(b.rotations, size),
                                                          a.valid, b.valid), {"size": [3, 5, 7]}),
@@ -41,6 +45,10 @@ CLASSICAL: dict[str, tuple[Method, dict[str, list]]] = {
                  {"min_cutoff": [0.5, 1.0, 3.0], "beta": [0.0, 0.5]}),
     "butterworth": (lambda a, b, fps, cutoff_hz: filters.butterworth(filters.fuse(*_views(a, b)), fps, cutoff_hz),
                     {"cutoff_hz": [2.0, 4.0, 8.0]}),
+    "norm_gate_savgol": (lambda a, b, fps, tolerance, window: filters.savgol(filters.norm_gate(*_views(a, b), tolerance), window),
+                         {"tolerance": [0.03, 0.1], "window": [5, 9, 15]}),
+    "kalman_rts": (lambda a, b, fps, **p: kalman.kalman_rts(*_views(a, b), fps, **p), KALMAN_GRID),
+    "kalman_forward": (lambda a, b, fps, **p: kalman.kalman_forward(*_views(a, b), fps, **p), KALMAN_GRID),
 }
 
 FIXED: dict[str, Method] = {
@@ -50,18 +58,40 @@ FIXED: dict[str, Method] = {
 }
 
 
-def choose_parameters(validation: NoisySet, fps: float) -> dict[str, dict]:
-    """Per classical method, the grid point with the lowest mean L1 on the validation split."""
-    chosen = {}
+METRICS = ("l1", "geodesic_deg", "mpjpe_mm", "accel_error")
+
+
+def choose_parameters(validation: NoisySet, fps: float, metric: str | tuple[str, ...] = "l1",
+                      skeletons: dict[str, Skeleton] | None = None, unit_mm: float = 1.0) -> dict:
+    """Per classical method, the grid point with the lowest mean of ``metric`` on the validation
+    split: {method: params}. With a tuple of metrics, {metric: {method: params}}, each grid point
+    run once per motion. The position metrics need ``skeletons`` (motion name -> Skeleton)."""
+    metrics = (metric,) if isinstance(metric, str) else tuple(metric)
+    unknown = [m for m in metrics if m not in METRICS]
+    if unknown:
+        raise ValueError(f"unknown metric(s) {unknown}; known: {list(METRICS)}")
+    positions = any(m in ("mpjpe_mm", "accel_error") for m in metrics)
+    if positions and (skeletons is None or any(n not in skeletons for n in validation.names)):
+        raise ValueError("the position metrics need a skeleton for every validation motion")
+    chosen = {m: {} for m in metrics}
     for name, (method, grid) in CLASSICAL.items():
-        best, best_l1 = None, np.inf
+        best = {m: (np.inf, None) for m in metrics}
         for values in itertools.product(*grid.values()):
             params = dict(zip(grid, values))
-            l1 = np.mean([l1_distance(method(a, b, fps, **params), c) for c, (a, b) in zip(validation.clean, validation.views)])
-            if l1 < best_l1:
-                best, best_l1 = params, l1
-        chosen[name] = best
-    return chosen
+            scores = {m: [] for m in metrics}
+            for motion, clean, (a, b) in zip(validation.names, validation.clean, validation.views):
+                est = method(a, b, fps, **params)
+                values = {"l1": l1_distance(est, clean), "geodesic_deg": geodesic_deg(est, clean)}
+                if positions:
+                    values["mpjpe_mm"], values["accel_error"] = position_errors(est, clean, skeletons[motion], unit_mm)
+                for m in metrics:
+                    scores[m].append(values[m])
+            for m in metrics:
+                if np.mean(scores[m]) < best[m][0]:
+                    best[m] = (np.mean(scores[m]), params)
+        for m in metrics:
+            chosen[m][name] = best[m][1]
+    return chosen[metric] if isinstance(metric, str) else chosen
 
 
 def geodesic_deg(estimate: np.ndarray, truth: np.ndarray) -> float:
