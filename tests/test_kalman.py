@@ -15,7 +15,7 @@ def clean_motion(rng, frames=300, joints=4):
     rotvec = 0.6 * np.sin(2 * np.pi * rng.uniform(0.2, 0.6, (1, joints, 3)) * t + rng.uniform(0, 6, (1, joints, 3)))
     xyzw = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_quat().reshape(frames, joints, 4)
     q = np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
-    return q * rng.choice([-1.0, 1.0], size=(1, joints, 1))  # any sign per joint
+    return q * rng.choice([-1.0, 1.0], size=(frames, joints, 1))  # any sign, not continuous
 
 
 def noisy(rng, clean, std=0.01, spikes=0.0):
@@ -35,14 +35,14 @@ def case(rng):
     return clean, noisy(rng, clean), noisy(rng, clean), np.ones(len(clean), bool)
 
 
-def test_beats_the_plain_mean_of_the_views_and_returns_unit_continuous_quaternions(case):
+def test_beats_the_plain_mean_of_the_views_and_returns_unit_quaternions_in_the_data_sign(case):
     clean, a, b, valid = case
     mean = angle_deg(filters.fuse(a, b, valid, valid), clean).mean()
     for smoother, bound in ((kalman_rts, 0.8 * mean), (kalman_forward, mean)):
         out = smoother(a, b, valid, valid, FPS, **PARAMS)
         assert out.shape == clean.shape and np.isfinite(out).all()
         assert np.allclose(np.linalg.norm(out, axis=-1), 1.0)
-        assert (np.sum(out[1:] * out[:-1], -1) >= 0).all()
+        assert (np.sum(out * clean, -1) > 0).all()  # in the sign of the views, as the data
         assert angle_deg(out, clean).mean() < bound
 
 

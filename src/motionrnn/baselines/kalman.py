@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from motionrnn.geometry.quaternion import make_continuous, qnormalize, sign_aligned_mean
+from motionrnn.geometry.quaternion import qnormalize, sign_aligned_mean
 
 # Prior of a filter started without a measurement: quaternion variance 1 accepts any first
 # measurement; velocity variance (components per second, squared) of a start or restart.
@@ -124,8 +124,19 @@ def _prepare(a, b, valid_a, valid_b, norm_tolerance):
     return views, usable
 
 
-def _output(q: np.ndarray) -> np.ndarray:
-    return make_continuous(qnormalize(q), axis=0)
+def _output(q: np.ndarray, views: np.ndarray, usable: np.ndarray) -> np.ndarray:
+    """Unit quaternions in the sign of the views (that of the data they measure, which need not
+    be continuous): per frame and joint that of the usable view nearest to the estimate; where
+    no view is usable, that of the previous frame."""
+    q = qnormalize(q)
+    dots = np.einsum("vtjc,tjc->vtj", views, q)
+    nearest = np.take_along_axis(np.where(usable, dots, 0.0), np.abs(np.where(usable, dots, 0.0)).argmax(0)[None], 0)[0]
+    q = np.where(nearest[..., None] < 0, -q, q)
+    for t in np.flatnonzero(~usable.any(0).all(1)):  # frames where some joint has no view
+        if t:
+            none = ~usable[:, t].any(0)
+            q[t, none] = np.where(np.sum(q[t, none] * q[t - 1, none], -1, keepdims=True) < 0, -q[t, none], q[t, none])
+    return q
 
 
 def kalman_forward(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: np.ndarray, fps: float,
@@ -133,7 +144,7 @@ def kalman_forward(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: n
     """Causal: each frame's estimate uses that frame and earlier ones only."""
     views, usable = _prepare(a, b, valid_a, valid_b, norm_tolerance)
     _, posterior = _filter(views, usable, fps, q, r, gate, _start(views, usable, r, gate))
-    return _output(posterior.q)
+    return _output(posterior.q, views, usable)
 
 
 def kalman_rts(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: np.ndarray, fps: float,
@@ -158,4 +169,4 @@ def kalman_rts(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: np.nd
         dq, dv = sq[t + 1] - prior.q[t + 1], sv[t + 1] - prior.v[t + 1]
         sq[t] = post.q[t] + c00[:, None] * dq + c01[:, None] * dv
         sv[t] = post.v[t] + c10[:, None] * dq + c11[:, None] * dv
-    return _output(sq)
+    return _output(sq, views, usable)
