@@ -136,8 +136,7 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
     if view_a.num_frames != view_b.num_frames:
         log.warning("%s has %d frames, %s %d: both trimmed to %d", view_a.name, view_a.num_frames, view_b.name,
                     view_b.num_frames, frames)
-    view_a = view_a.with_frames(view_a.rotations[:frames], view_a.root_positions[:frames], view_a.fps)
-    view_b = view_b.with_frames(view_b.rotations[:frames], view_b.root_positions[:frames], view_b.fps)
+    view_a, view_b = view_a.take(slice(frames)), view_b.take(slice(frames))
     part_a, part_b = model_frames(view_a, trained), model_frames(view_b, trained)
     valid = np.ones(part_a.num_frames, dtype=bool)  # a BVH file holds every frame
     started = time.perf_counter()
@@ -166,9 +165,9 @@ def predict_motion(trained: Trained, motion: Motion, frames: int) -> Motion:
     future = trained.model.predict(_tensor(part.rotations[-observed:]), frames)[0].double().numpy()
     full = resample(motion, trained.fps)
     hold = np.r_[np.arange(full.num_frames), np.full(frames, full.num_frames - 1)]
-    root = full.root_positions[hold]
-    extended = full.with_frames(full.rotations[hold], root, trained.fps)
-    predicted = part.with_frames(np.concatenate([part.rotations, future]), root, trained.fps)
+    extended = full.take(hold)
+    predicted = part.take(hold).with_frames(np.concatenate([part.rotations, future]), extended.root_positions,
+                                            trained.fps)
     out = embed_joints(extended, predicted)
     out.name = f"{motion.name}_predicted"
     return out

@@ -49,7 +49,12 @@ class Skeleton:
 @dataclass
 class Motion:
     """A motion clip: local joint rotations as unit quaternions (w, x, y, z) of shape (T, J, 4),
-    the root joint's world position (T, 3), the frame rate, and descriptive metadata."""
+    the root joint's world position (T, 3), the frame rate, and descriptive metadata.
+
+    ``translations`` (T, J, 3), when set, is each joint's per-frame translation from its parent
+    (it replaces the rest offset in forward kinematics; the root's row is unused): a BVH file
+    with position channels on joints other than the root. None when only the root translates.
+    """
 
     name: str
     skeleton: Skeleton
@@ -59,6 +64,7 @@ class Motion:
     subject: str = ""
     action: str = ""
     metadata: dict = field(default_factory=dict)
+    translations: np.ndarray | None = None
 
     def __post_init__(self):
         self.rotations = np.asarray(self.rotations, dtype=float)
@@ -72,6 +78,10 @@ class Motion:
             raise ValueError(f"{self.name}: root_positions must be ({t}, 3), got {self.root_positions.shape}")
         if not self.fps > 0:
             raise ValueError(f"{self.name}: fps must be positive, got {self.fps}")
+        if self.translations is not None:
+            self.translations = np.asarray(self.translations, dtype=float)
+            if self.translations.shape != (t, j, 3):
+                raise ValueError(f"{self.name}: translations must be ({t}, {j}, 3), got {self.translations.shape}")
 
     @property
     def num_frames(self) -> int:
@@ -83,10 +93,28 @@ class Motion:
 
     def positions(self) -> np.ndarray:
         """World positions (T, J, 3) of every joint by forward kinematics."""
-        return forward_kinematics(self.rotations, self.root_positions, self.skeleton.offsets, self.skeleton.parents)
+        return forward_kinematics(
+            self.rotations, self.root_positions, self.skeleton.offsets, self.skeleton.parents, self.translations
+        )
 
-    def with_frames(self, rotations: np.ndarray, root_positions: np.ndarray, fps: float) -> "Motion":
-        return replace(self, rotations=rotations, root_positions=root_positions, fps=fps, metadata=dict(self.metadata))
+    def with_frames(
+        self, rotations: np.ndarray, root_positions: np.ndarray, fps: float, translations: np.ndarray | None = None
+    ) -> "Motion":
+        """The motion with new frames. Its translations are kept when the frame count is the same;
+        a motion with translations and a new frame count needs its new translations."""
+        if translations is None and self.translations is not None:
+            if len(rotations) != self.num_frames:
+                raise ValueError(f"{self.name}: new frames of a motion with joint translations need translations")
+            translations = self.translations
+        return replace(
+            self, rotations=rotations, root_positions=root_positions, fps=fps, metadata=dict(self.metadata),
+            translations=translations,
+        )
+
+    def take(self, frames) -> "Motion":
+        """The motion at the given frame indices or slice (same frame rate)."""
+        translations = None if self.translations is None else self.translations[frames]
+        return self.with_frames(self.rotations[frames], self.root_positions[frames], self.fps, translations)
 
 
 def canonicalize(motion: Motion) -> Motion:
@@ -145,12 +173,16 @@ def select_joints(motion: Motion, keep: list[str]) -> Motion:
         max_error = max(max_error, float(np.abs(local_offset - offsets[new]).max(initial=0.0)))
     skeleton = Skeleton([skel.names[j] for j in kept], parents, offsets)
     metadata = dict(motion.metadata, fold_max_offset_error=max_error)
+    # The source file's channel layout no longer applies to the selected joints.
+    for key in ("channels", "root_translation"):
+        metadata.pop(key, None)
     return replace(
         motion,
         skeleton=skeleton,
         rotations=rotations,
         root_positions=world_pos[:, roots[0]],
         metadata=metadata,
+        translations=None,
     )
 
 

@@ -68,7 +68,7 @@ def _common_frames(motions: list[Motion], fps: float) -> list[Motion]:
     frames = min(m.num_frames for m in motions)
     if any(m.num_frames != frames for m in motions):
         log.warning("motions have different lengths at %g fps: drawing the first %d frames", fps, frames)
-    return [m.with_frames(m.rotations[:frames], m.root_positions[:frames], fps) for m in motions]
+    return [m.take(slice(frames)) for m in motions]
 
 
 def animate(motions: list[Motion], labels: list[str], path: str | Path, fps: float = 25.0, up: str = "y") -> Path:

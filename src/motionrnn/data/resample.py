@@ -27,7 +27,8 @@ def resample(motion: Motion, fps: float) -> Motion:
         raise ValueError(f"target fps must be positive, got {fps}")
     k = integer_step(motion.fps, fps)
     if k is not None:
-        return motion.with_frames(motion.rotations[::k], motion.root_positions[::k], float(fps))
+        resampled = motion.take(slice(None, None, k))
+        return resampled.with_frames(resampled.rotations, resampled.root_positions, float(fps))
     span = (motion.num_frames - 1) / motion.fps
     count = int(np.floor(span * fps + 1e-9)) + 1
     return sample_frames(motion, np.arange(count) * (motion.fps / fps), fps)
@@ -35,11 +36,16 @@ def resample(motion: Motion, fps: float) -> Motion:
 
 def sample_frames(motion: Motion, source_frames: np.ndarray, fps: float) -> Motion:
     """The motion at fractional frame positions (clamped to its last frame), SLERPing rotations
-    and interpolating root positions linearly between the two neighbouring frames."""
+    and interpolating root positions and joint translations linearly between the two
+    neighbouring frames."""
     source_frames = np.clip(np.asarray(source_frames, dtype=float), 0.0, motion.num_frames - 1)
     lower = np.floor(source_frames).astype(int)
     upper = np.minimum(lower + 1, motion.num_frames - 1)
     frac = source_frames - lower
     rotations = slerp(motion.rotations[lower], motion.rotations[upper], frac[:, None])
-    positions = (1.0 - frac[:, None]) * motion.root_positions[lower] + frac[:, None] * motion.root_positions[upper]
-    return motion.with_frames(make_continuous(rotations, axis=0), positions, float(fps))
+    def lerp(x: np.ndarray) -> np.ndarray:
+        w = frac.reshape((-1,) + (1,) * (x.ndim - 1))
+        return (1.0 - w) * x[lower] + w * x[upper]
+
+    translations = None if motion.translations is None else lerp(motion.translations)
+    return motion.with_frames(make_continuous(rotations, axis=0), lerp(motion.root_positions), float(fps), translations)

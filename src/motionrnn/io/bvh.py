@@ -1,9 +1,14 @@
-"""BVH reader and writer for any hierarchy and any channel order.
+"""BVH reader and writer for any hierarchy and any channel layout.
 
-Conventions: a joint's translation from its parent is OFFSET plus its position channels (the
-root's world position is therefore OFFSET + channels); rotation channels compose in the order
-listed (``Zrotation Yrotation Xrotation`` is R = Rz @ Ry @ Rx), in degrees. End Sites are not
-joints: their offsets are kept in ``metadata['end_sites']`` so that a written file keeps them.
+Conventions: position channels on a joint other than the root are its translation from its
+parent, replacing its OFFSET for that frame (as MotionBuilder and Blender read them); the Motion
+holds them in ``translations``. The root's position channels are its world position when they
+lie near its OFFSET (MotionBuilder, Blender exports), and are added to the OFFSET when the OFFSET
+is far from them (iClone exports: OFFSET at hip height, channels near zero); the reading is kept
+in ``metadata['root_translation']``. Rotation channels compose in the order listed
+(``Zrotation Yrotation Xrotation`` is R = Rz @ Ry @ Rx), in degrees. The file's layout (channels
+per joint, End Sites, the Frame Time as written) is kept in metadata, so that writing a motion
+read from a file gives that file back up to float formatting.
 """
 
 from __future__ import annotations
@@ -17,6 +22,10 @@ from motionrnn.errors import DataFormatError
 from motionrnn.geometry.quaternion import from_euler, to_euler
 from motionrnn.io.files import atomic_output, read_text
 from motionrnn.motion import Motion, Skeleton
+
+# Frame rates a recording can have: outside, the Frame Time is a typo (and would make resampling
+# allocate absurd arrays).
+MIN_FPS, MAX_FPS = 1.0, 1000.0
 
 _CHANNELS = {
     "xposition": ("pos", 0), "yposition": ("pos", 1), "zposition": ("pos", 2),
@@ -115,7 +124,7 @@ def _parse_hierarchy(path: Path, lines: list[str], motion_line: int) -> list[_Jo
                 )
             if not stack or stack[-1] is None:
                 raise DataFormatError(path, "CHANNELS outside of a joint", lineno)
-            joints[stack[-1]].channels = [n.lower() for n in names]
+            joints[stack[-1]].channels = names  # as spelled, so that a written file keeps them
         else:
             raise DataFormatError(path, f"unexpected {tok!r} in the hierarchy", lineno)
     if not joints:
@@ -132,8 +141,9 @@ def _last_joint(stack: list[int | None]) -> int:
     return next(j for j in reversed(stack) if j is not None)
 
 
-def _parse_frames(path: Path, lines: list[str], start: int, num_channels: int) -> tuple[np.ndarray, float]:
-    """Parse 'MOTION', 'Frames: N', 'Frame Time: dt' and N rows beginning at line index start."""
+def _parse_frames(path: Path, lines: list[str], start: int, num_channels: int) -> tuple[np.ndarray, str]:
+    """Parse 'MOTION', 'Frames: N', 'Frame Time: dt' and N rows beginning at line index start;
+    the frames and the Frame Time as written."""
     header = []
     i = start + 1
     while len(header) < 2 and i < len(lines):
@@ -156,6 +166,10 @@ def _parse_frames(path: Path, lines: list[str], start: int, num_channels: int) -
         assert frame_time > 0 and np.isfinite(frame_time)
     except (ValueError, AssertionError):
         raise DataFormatError(path, f"expected 'Frame Time: <seconds> > 0', got {time_line.strip()!r}", time_idx + 1) from None
+    fps = 1.0 / frame_time
+    if not MIN_FPS <= fps <= MAX_FPS:
+        hint = "milliseconds typed as seconds?" if fps < MIN_FPS else f"more than {MAX_FPS:g} fps"
+        raise DataFormatError(path, f"Frame Time {value.strip()} s is {fps:.3g} fps: {hint}", time_idx + 1)
 
     rows = []
     for idx in range(i, len(lines)):
@@ -194,7 +208,7 @@ def _parse_frames(path: Path, lines: list[str], start: int, num_channels: int) -
         bad_row = (rows[first][0], "a NaN or infinite value")
     if bad_row is not None:
         raise DataFormatError(path, f"frame line has {bad_row[1]}", bad_row[0] + 1)
-    return values, _fps_from_frame_time(frame_time)
+    return values, value.strip()
 
 
 def _fps_from_frame_time(frame_time: float) -> float:
@@ -208,36 +222,35 @@ def read_bvh(path: str | Path) -> Motion:
     path = Path(path)
     text = read_text(path)
     lines = text.splitlines()
-    first = next(i for i, line in enumerate(lines) if line.strip())
-    if lines[first].split()[0].upper() != "HIERARCHY":
-        raise DataFormatError(path, "a BVH file starts with HIERARCHY", first + 1)
+    first = next((i for i, line in enumerate(lines) if line.strip()), None)
+    if first is None or lines[first].split()[0].upper() != "HIERARCHY":
+        raise DataFormatError(path, "a BVH file starts with HIERARCHY", (first or 0) + 1)
     motion_line = next((i for i, line in enumerate(lines) if line.strip().upper() == "MOTION"), None)
     if motion_line is None:
         _parse_hierarchy(path, lines, len(lines))  # a broken hierarchy is the more useful error
         raise DataFormatError(path, "no MOTION section (truncated file?)", len(lines))
     joints = _parse_hierarchy(path, lines, motion_line)
     num_channels = sum(len(j.channels) for j in joints)
-    values, fps = _parse_frames(path, lines, motion_line, num_channels)
+    values, frame_time = _parse_frames(path, lines, motion_line, num_channels)
 
     num_frames = len(values)
     offsets = np.stack([j.offset for j in joints])
     rotations = np.empty((num_frames, len(joints), 4))
-    root_positions = np.tile(offsets[0], (num_frames, 1))
+    translations = np.tile(offsets, (num_frames, 1, 1))
+    translating = False
     orders, column = {}, 0
     # Joints sharing a rotation order are converted together: one vectorised call per order.
     groups: dict[str, list[tuple[int, list[int]]]] = {}
     for j, joint in enumerate(joints):
         rot_cols, order = [], ""
         for channel in joint.channels:
-            kind, axis = _CHANNELS[channel]
+            kind, axis = _CHANNELS[channel.lower()]
             if kind == "rot":
                 rot_cols.append(column)
                 order += axis
-            elif j == 0:
-                root_positions[:, axis] += values[:, column]
             else:
-                # A translating non-root joint: keep its mean translation as the offset.
-                offsets[j, axis] += values[:, column].mean()
+                translations[:, j, axis] = values[:, column]
+                translating |= j > 0
             column += 1
         orders[joint.name] = order
         groups.setdefault(order, []).append((j, rot_cols))
@@ -257,67 +270,137 @@ def read_bvh(path: str | Path) -> Motion:
         "source": str(path),
         "source_format": "bvh",
         "rotation_orders": orders,
+        "channels": {j.name: j.channels for j in joints},
         "end_sites": {j.name: j.end_site for j in joints if j.end_site is not None},
+        "frame_time": frame_time,
     }
-    return Motion(path.stem, skeleton, rotations, root_positions, fps, metadata=metadata)
+    root_positions = translations[:, 0].copy()
+    root_axes = [_CHANNELS[c.lower()][1] for c in joints[0].channels if _CHANNELS[c.lower()][0] == "pos"]
+    if root_axes:
+        mode = _root_translation(root_positions, offsets[0])
+        metadata["root_translation"] = mode
+        if mode == "offset":
+            root_positions[:, root_axes] += offsets[0, root_axes]
+    return Motion(
+        path.stem, skeleton, rotations, root_positions.copy(), _fps_from_frame_time(float(frame_time)),
+        metadata=metadata, translations=translations if translating else None,
+    )
+
+
+def _root_translation(channels: np.ndarray, offset: np.ndarray) -> str:
+    """'absolute' when the root's position channels (T, 3; OFFSET on axes without a channel) lie
+    nearer its OFFSET than the origin, typically, else 'offset' (OFFSET + channels)."""
+    to_offset = np.median(np.linalg.norm(channels - offset, axis=1))
+    to_origin = np.median(np.linalg.norm(channels, axis=1))
+    return "absolute" if to_offset <= to_origin else "offset"
+
+
+def _euler_channels(q: np.ndarray, order: str) -> np.ndarray:
+    """Angles (T, len(order)) in degrees for the rotations q (T, 4) and a channel order of one,
+    two or three axes, continuous in time: of the two Euler solutions (a, b, c) and
+    (a + 180, 180 - b, c + 180), and their turns by 360, each frame takes the one nearest the
+    previous frame's, so that curves do not jump by 360 or flip. Fewer than three axes take the
+    leading angles of a three-axis order, exact for rotations about those axes (what a file with
+    such joints holds)."""
+    full = order + "".join(a for a in "XYZ" if a not in order)
+    first = to_euler(q, full, degrees=True)
+    if len(order) < 3:
+        return first[:, : len(order)]
+    second = first + [180.0, 0.0, 180.0]
+    second[:, 1] = 180.0 - first[:, 1]
+    out = np.empty_like(first)
+    previous = first[0]
+    for t in range(len(first)):
+        options = np.stack([first[t], second[t]])
+        options += 360.0 * np.round((previous - options) / 360.0)
+        previous = out[t] = options[np.argmin(np.abs(options - previous).sum(axis=1))]
+    return out
+
+
+def _layout(motion: Motion, default_order: str) -> tuple[list[list[str]], dict, bool]:
+    """Per joint its channel names, the End Sites to write, and whether the layout is the
+    file's (else: 6 channels on the root, 3 rotations elsewhere, an End Site on every leaf)."""
+    skel = motion.skeleton
+    source = motion.metadata.get("channels") or {}
+    end_sites = motion.metadata.get("end_sites", {})
+    if all(name in source for name in skel.names):
+        return [list(source[name]) for name in skel.names], end_sites, True
+    source_orders = motion.metadata.get("rotation_orders", {})
+    channels = []
+    for j, name in enumerate(skel.names):
+        order = source_orders.get(name, default_order).upper()
+        order = order if sorted(order) == ["X", "Y", "Z"] else default_order
+        pos = ["Xposition", "Yposition", "Zposition"] if j == 0 else []
+        channels.append(pos + [f"{axis}rotation" for axis in order])
+    has_child = set(int(p) for p in skel.parents[1:])
+    leaves = {name: end_sites.get(name, [0.0, 0.0, 0.0]) for j, name in enumerate(skel.names) if j not in has_child}
+    return channels, leaves, False
 
 
 def write_bvh(motion: Motion, path: str | Path, default_order: str = "ZYX", precision: int = 6) -> None:
-    """Write a Motion as BVH: 6 channels on the root, 3 rotation channels elsewhere, in each
+    """Write a Motion as BVH. A motion read from a BVH file (and not reduced to fewer joints) is
+    written in that file's layout: its channels per joint in their order, its End Sites and its
+    Frame Time. Others get 6 channels on the root and 3 rotation channels elsewhere, in each
     joint's source rotation order when it has three axes, else ``default_order``."""
     skel = motion.skeleton
-    source_orders = motion.metadata.get("rotation_orders", {})
-    end_sites = motion.metadata.get("end_sites", {})
-    orders = []
-    for name in skel.names:
-        order = source_orders.get(name, default_order).upper()
-        orders.append(order if sorted(order) == ["X", "Y", "Z"] else default_order)
-    children = {j: [] for j in range(skel.num_joints)}
+    channels, end_sites, from_file = _layout(motion, default_order)
+    root_mode = motion.metadata.get("root_translation", "offset") if from_file else "offset"
+    children: list[list[int]] = [[] for _ in range(skel.num_joints)]
     for j, p in enumerate(skel.parents):
         if p >= 0:
             children[int(p)].append(j)
 
-    out = ["HIERARCHY"]
     fmt = f"{{:.{precision}f}}"
 
     def vec(v) -> str:
         return " ".join(fmt.format(x) for x in v)
 
-    def emit(j: int, depth: int) -> None:
-        pad = "\t" * depth
-        out.append(f"{pad}{'ROOT' if j == 0 else 'JOINT'} {skel.names[j]}")
-        out.append(pad + "{")
-        out.append(f"{pad}\tOFFSET {vec(skel.offsets[j])}")
-        rot = " ".join(f"{axis}rotation" for axis in orders[j])
-        pos = "Xposition Yposition Zposition " if j == 0 else ""
-        out.append(f"{pad}\tCHANNELS {6 if j == 0 else 3} {pos}{rot}")
-        for c in children[j]:
-            emit(c, depth + 1)
-        if not children[j]:
-            out.append(f"{pad}\tEnd Site")
-            out.append(pad + "\t{")
-            out.append(f"{pad}\t\tOFFSET {vec(end_sites.get(skel.names[j], [0.0, 0.0, 0.0]))}")
-            out.append(pad + "\t}")
-        out.append(pad + "}")
-
-    emit(0, 0)
-    columns = [motion.root_positions - skel.offsets[0]]
-    order_of = {}
-    for j, order in enumerate(orders):
-        order_of.setdefault(order, []).append(j)
-    angles = np.empty((motion.num_frames, skel.num_joints, 3))
-    for order, idx in order_of.items():
-        angles[:, idx] = to_euler(motion.rotations[:, idx], order, degrees=True)
-    # Channel columns follow the depth-first order of the written hierarchy.
-    written_order = []
-    stack = [0]
+    # Depth-first with an explicit stack (hierarchies can be deeper than Python's recursion limit).
+    out, written_order = ["HIERARCHY"], []
+    stack: list[tuple[int, int, bool]] = [(0, 0, False)]  # joint, depth, closing
     while stack:
-        j = stack.pop()
+        j, depth, closing = stack.pop()
+        pad = "\t" * depth
+        name = skel.names[j]
+        if closing:
+            if name in end_sites:
+                out += [f"{pad}\tEnd Site", pad + "\t{", f"{pad}\t\tOFFSET {vec(end_sites[name])}", pad + "\t}"]
+            out.append(pad + "}")
+            continue
         written_order.append(j)
-        stack.extend(reversed(children[j]))
-    columns.append(angles[:, written_order].reshape(motion.num_frames, -1))
-    frames = np.concatenate(columns, axis=1)
-    out += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {1.0 / motion.fps:.8f}"]
+        out += [f"{pad}{'ROOT' if j == 0 else 'JOINT'} {name}", pad + "{", f"{pad}\tOFFSET {vec(skel.offsets[j])}"]
+        out.append(f"{pad}\tCHANNELS {len(channels[j])} {' '.join(channels[j])}".rstrip())
+        stack.append((j, depth, True))
+        stack.extend((c, depth + 1, False) for c in reversed(children[j]))
+
+    translations = motion.translations
+    columns = []
+    for j in written_order:
+        kinds = [_CHANNELS[c.lower()] for c in channels[j]]
+        order = "".join(axis for kind, axis in kinds if kind == "rot")
+        angles = _euler_channels(motion.rotations[:, j], order) if order else None
+        if j == 0:
+            position = motion.root_positions - (skel.offsets[0] if root_mode == "offset" else 0.0)
+        else:
+            position = translations[:, j] if translations is not None else np.broadcast_to(
+                skel.offsets[j], (motion.num_frames, 3))
+        rot = 0
+        for kind, axis in kinds:
+            if kind == "pos":
+                columns.append(position[:, axis])
+            else:
+                columns.append(angles[:, rot])
+                rot += 1
+    frames = np.stack(columns, axis=1) if columns else np.zeros((motion.num_frames, 0))
+    out += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {_frame_time(motion)}"]
     body = "\n".join(" ".join(fmt.format(x) for x in row) for row in frames)
     with atomic_output(path) as tmp:
         tmp.write_text("\n".join(out) + "\n" + body + "\n", encoding="utf-8")
+
+
+def _frame_time(motion: Motion) -> str:
+    """The source's Frame Time as written when the frame rate is unchanged, else 1 / fps."""
+    written = motion.metadata.get("frame_time")
+    if written is not None and _fps_from_frame_time(float(written)) == motion.fps:
+        return written
+    return f"{1.0 / motion.fps:.8f}"

@@ -2,8 +2,9 @@
 
 One joint topology per store (names and parents written once); per motion its frames (rotations
 as float32 quaternions, root positions), fps, subject, action, metadata and rest offsets, since
-offsets differ between subjects. Motions are concatenated along time and indexed by
-``frame_start``. ``info`` holds dataset-level facts (missing files, dropped motions).
+offsets differ between subjects; per-frame joint translations (``translations``, with
+``has_translations`` per motion) only when some motion has them, so stores written before they
+existed still load. Motions are concatenated along time and indexed by ``frame_start``. ``info`` holds dataset-level facts (missing files, dropped motions).
 """
 
 from __future__ import annotations
@@ -44,6 +45,12 @@ def save_store(path: str | Path, motions: list[Motion], info: dict | None = None
         "metadata": np.array([json.dumps(m.metadata) for m in motions]),
         "info": np.array(json.dumps(info or {})),
     }
+    if any(m.translations is not None for m in motions):
+        arrays["has_translations"] = np.array([m.translations is not None for m in motions])
+        arrays["translations"] = np.concatenate(
+            [m.translations if m.translations is not None else np.zeros((m.num_frames, skeleton.num_joints, 3))
+             for m in motions]
+        ).astype(np.float32)
     with atomic_output(path) as tmp:
         write_npz(tmp, arrays)
 
@@ -68,8 +75,10 @@ def load_store(path: str | Path) -> tuple[list[Motion], dict]:
     names = [str(n) for n in data["joint_names"]]
     motions = []
     starts = data["frame_start"]
+    has_translations = data.get("has_translations", np.zeros(len(data["names"]), dtype=bool))
     for i, name in enumerate(data["names"]):
         frames = slice(starts[i], starts[i + 1])
+        translations = data["translations"][frames].astype(np.float64) if has_translations[i] else None
         motions.append(
             Motion(
                 name=str(name),
@@ -80,6 +89,7 @@ def load_store(path: str | Path) -> tuple[list[Motion], dict]:
                 subject=str(data["subjects"][i]),
                 action=str(data["actions"][i]),
                 metadata=json.loads(str(data["metadata"][i])),
+                translations=translations,
             )
         )
     return motions, json.loads(str(data["info"]))
