@@ -92,6 +92,17 @@ def _noisy(args: argparse.Namespace) -> None:
     print(f"{out}: a noisy recording of {args.motion} (paper noise, seed {args.seed})")
 
 
+def _score(args: argparse.Namespace) -> None:
+    import json
+
+    from motionrnn.io import read_motion
+    from motionrnn.scoring import format_score, score
+
+    joints = [name.strip() for name in args.joints.split(",") if name.strip()] if args.joints else None
+    result = score(read_motion(args.estimate), read_motion(args.truth), joints, args.unit_mm)
+    print(json.dumps(result, indent=2) if args.json else format_score(result))
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="motionrnn", description="Human-motion predictor and smoother tools")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -131,6 +142,15 @@ def build_parser() -> argparse.ArgumentParser:
     noisy.add_argument("-o", "--output", required=True, help="the noisy .bvh to write")
     noisy.add_argument("--seed", type=int, default=0, help="noise seed: two seeds give two recordings")
     noisy.set_defaults(func=_noisy)
+
+    score = sub.add_parser("score", help="L1, geodesic, MPJPE and acceleration error of a motion against its truth")
+    score.add_argument("estimate", help="the estimated motion (.bvh, e.g. `motionrnn smooth`'s output)")
+    score.add_argument("truth", help="the ground truth, same skeleton, frame count and frame rate")
+    score.add_argument("--joints", help="comma-separated joints to score (default: all)")
+    score.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    score.add_argument("--unit-mm", type=float, default=10.0,
+                       help="millimetres per file length unit (default: %(default)s, centimetres)")
+    score.set_defaults(func=_score)
     return parser
 
 

@@ -1,0 +1,64 @@
+"""`motionrnn score` on fixture BVH files."""
+
+import json
+
+import numpy as np
+import pytest
+
+from motionrnn.cli import main
+from motionrnn.geometry.quaternion import qnormalize
+from motionrnn.io.bvh import read_bvh, write_bvh
+from motionrnn.scoring import score
+from tests.test_inference import noisy, recording
+
+
+@pytest.fixture
+def files(tmp_path):
+    truth = recording()
+    write_bvh(truth, tmp_path / "truth.bvh")
+    write_bvh(noisy(truth, 1), tmp_path / "est.bvh")
+    return tmp_path
+
+
+def test_a_file_against_itself_scores_zero_and_noise_scores_more(files):
+    truth = read_bvh(files / "truth.bvh")
+    flipped = truth.with_frames(-truth.rotations, truth.root_positions, truth.fps)  # same rotations
+    same = score(flipped, truth)
+    assert same["l1"] < 1e-9 and same["mpjpe_mm"] < 1e-6 and same["accel_error"] < 1e-6
+    noisy_score = score(read_bvh(files / "est.bvh"), truth)
+    assert noisy_score["l1"] > 0.01 and noisy_score["geodesic_deg"] > 0.1 and noisy_score["mpjpe_mm"] > 0
+
+
+def test_joints_restrict_the_score(files):
+    est, truth = read_bvh(files / "est.bvh"), read_bvh(files / "truth.bvh")
+    part = score(est, truth, ["root", "spine", "arm"])
+    assert part["joints"] == 3 and part["l1"] < score(est, truth)["l1"]
+
+
+def test_cli_prints_text_and_json(files, capsys):
+    main(["score", str(files / "est.bvh"), str(files / "truth.bvh")])
+    text = capsys.readouterr().out
+    assert "L1 (Eq. 1)" in text and "MPJPE" in text and "acceleration error" in text
+    main(["score", str(files / "est.bvh"), str(files / "truth.bvh"), "--json", "--unit-mm", "1000"])
+    result = json.loads(capsys.readouterr().out)
+    assert set(result) >= {"l1", "geodesic_deg", "mpjpe_mm", "accel_error"} and result["unit_mm"] == 1000
+
+
+def test_mismatches_are_one_line_errors_exit_2(files, capsys):
+    truth = read_bvh(files / "truth.bvh")
+    write_bvh(truth.take(slice(100)), files / "short.bvh")
+    write_bvh(truth.with_frames(truth.rotations, truth.root_positions, 25.0), files / "slow.bvh")
+    renamed = truth.with_frames(truth.rotations, truth.root_positions, truth.fps)
+    renamed.skeleton = type(truth.skeleton)(["hips", *truth.skeleton.names[1:]], truth.skeleton.parents,
+                                            truth.skeleton.offsets)
+    renamed.metadata = {}
+    write_bvh(renamed, files / "other.bvh")
+    cases = {"short.bvh": "frames", "slow.bvh": "fps", "other.bvh": "different skeletons"}
+    for name, says in cases.items():
+        with pytest.raises(SystemExit) as code:
+            main(["score", str(files / name), str(files / "truth.bvh")])
+        err = capsys.readouterr().err
+        assert code.value.code == 2 and says in err and len(err.strip().splitlines()) == 1
+    with pytest.raises(SystemExit):
+        main(["score", str(files / "est.bvh"), str(files / "truth.bvh"), "--joints", "root,nope"])
+    assert "nope" in capsys.readouterr().err
