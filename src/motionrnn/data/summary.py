@@ -5,7 +5,9 @@ from __future__ import annotations
 from motionrnn.motion import Motion
 
 
-def dataset_summary(motions: list[Motion], info: dict, dropped_short: list[str]) -> dict:
+def dataset_summary(motions: list[Motion], info: dict, dropped_short: list[Motion], min_frames: int) -> dict:
+    """``dropped_short``: the motions (resampled) shorter than ``min_frames``, each listed with
+    its length so that a user sees which recordings were left out."""
     fps = sorted({m.fps for m in motions})
     return {
         "motions": len(motions),
@@ -15,7 +17,9 @@ def dataset_summary(motions: list[Motion], info: dict, dropped_short: list[str])
         "joints": motions[0].skeleton.num_joints if motions else 0,
         "source_motions": info.get("source_motions", len(motions) + len(dropped_short)),
         "dropped_short": len(dropped_short),
-        "dropped_short_names": dropped_short,
+        "min_frames": min_frames,
+        "dropped_short_names": [m.name for m in dropped_short],
+        "dropped_short_frames": {m.name: m.num_frames for m in dropped_short},
         "missing_files": info.get("missing_files", []),
         "skipped_files": info.get("skipped_files", {}),
     }
