@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 # Stage commands in dvc.yaml call `python`: make it the project's interpreter.
 export PATH := $(BIN):$(PATH)
 
-.PHONY: setup repro test params bench data-check clean
+.PHONY: setup repro test params bench data-check link-data clean
 
 setup: $(STAMP)
 
@@ -20,7 +20,15 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 data-check:
-	@test -e data/raw/. || { echo "data/raw is missing: link the datasets, e.g. ln -s \"\$$(realpath ../shared/datasets)\" data/raw (see README)" >&2; exit 2; }
+	@test -e data/raw/. || { echo "data/raw is missing: link the datasets, e.g. make link-data DATA=/path/to/datasets (see README)" >&2; exit 2; }
+
+# Link a folder of raw data as data/raw: make link-data DATA=/path/to/datasets
+link-data:
+	@test -n "$(DATA)" || { echo "usage: make link-data DATA=/path/to/datasets" >&2; exit 2; }
+	@test -d "$(DATA)" || { echo "$(DATA): no such folder" >&2; exit 2; }
+	@test ! -e data/raw -o -L data/raw || { echo "data/raw exists and is not a link: move it away first" >&2; exit 2; }
+	mkdir -p data && ln -sfn "$$(cd "$(DATA)" && pwd -P)" data/raw
+	@echo "data/raw -> $$(readlink data/raw)"
 
 repro: setup data-check
 	dvc repro

@@ -9,8 +9,12 @@ stages:
       - src/motionrnn/io
       - src/motionrnn/motion.py
       - src/motionrnn/geometry
-      - data/raw/h36m
-      - data/raw/cmu
+      # every configured dataset's folder (from params.yaml), so that a changed folder reruns ingest
+      - ${dataset.root}
+      - ${prediction_dataset.root}
+      - ${extra_datasets.cmu_bvh.root}
+      - ${extra_datasets.cmu_asfamc.root}
+      - ${extra_datasets.cmu_asfamc.index}
     params:
       - dataset
       - prediction_dataset

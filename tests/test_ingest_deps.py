@@ -1,0 +1,16 @@
+"""The ingest stage depends on every configured dataset's folder, so a changed folder reruns it."""
+
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_ingest_deps_name_every_configured_dataset_root():
+    deps = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]["ingest"]["deps"]
+    params = yaml.safe_load((ROOT / "params.yaml").read_text())
+    wanted = ["${dataset.root}", "${prediction_dataset.root}"]
+    wanted += [f"${{extra_datasets.{name}.root}}" for name in params.get("extra_datasets") or {}]
+    assert [w for w in wanted if w not in deps] == []
+    assert not [d for d in deps if str(d).startswith("data/raw")], "hard-coded raw folders go stale"
