@@ -238,6 +238,12 @@ smoother:
   - 0
   - 1
   - 2
+  base: kalman_rts
+  base_params:
+    q: 10.0
+    r: 0.01
+    gate: 3.0
+    norm_tolerance: 0.2
   features: true
   loss: sign_invariant
   position_weight: 1.0
@@ -269,6 +275,7 @@ smoother:
     dead_view_mode: missing
   online:
     bidirectional: false
+    base: none
     taps:
     - 0
     - -1

@@ -47,6 +47,8 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
   fusion: gate         # gate: learned per-joint weights over both views at the frames `taps`, plus a
                        #   correction | mean: a correction of the views' mean | none: the paper's form
   taps: [-2, -1, 0, 1, 2]  # frame offsets the gate reads (future ones need bidirectional: offline)
+  base: kalman_rts     # a classical estimate fed in and gated with the views (offline) | none
+  base_params: {q: 10.0, r: 0.01, gate: 3.0, norm_tolerance: 0.2}  # its settings (baselines/kalman.py)
   features: true       # feed reliability cues: each view's norm error and jump, the views' disagreement
   loss: sign_invariant # sign_invariant: q and -q count as the same rotation | l1: the paper's Eq. 1
   position_weight: 1.0     # + root-relative joint positions by forward kinematics (metres, summed over joints)
@@ -68,6 +70,7 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
     - {weight: 0.1, dead_view_fraction: 1.0, dead_view_mode: missing}   # one view missing
   online:              # the causal model for live use (`motionrnn smooth --online`): these settings over the above
     bidirectional: false
+    base: none
     taps: [0, -1]
 
 mlflow:

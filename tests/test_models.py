@@ -211,3 +211,25 @@ def test_offline_gate_can_average_over_time(rng):
     out, _ = model(noisy, noisy, valid, valid)
     window_mean = TQ.qnormalize(noisy[:, 3:6].sum(1))
     assert torch.allclose(out[:, 4], window_mean, atol=1e-9)
+
+
+def test_base_model_starts_near_the_rts_estimate_and_the_base_is_batched(rng):
+    from motionrnn.baselines.kalman import kalman_rts
+    from motionrnn.models.smoother import base_estimate
+
+    torch.manual_seed(0)
+    clean = tensor(random_quaternions(rng, (1, 1, 3))).expand(2, 40, 3, 4)
+    a = TQ.qnormalize(clean + 0.01 * torch.randn(2, 40, 3, 4, dtype=torch.float64))
+    b = TQ.qnormalize(clean + 0.01 * torch.randn(2, 40, 3, 4, dtype=torch.float64))
+    valid = torch.ones(2, 40, dtype=torch.bool)
+    valid[1, 10:15] = False
+    params = {"q": 10.0, "r": 0.01, "gate": 3.0}
+    batched = base_estimate(a, b, valid, valid, 25.0, params)
+    single = kalman_rts(a[1].numpy(), b[1].numpy(), valid[1].numpy(), valid[1].numpy(), 25.0, **params)
+    assert np.allclose(batched[1].numpy(), single, atol=1e-9)
+    with pytest.raises(ValueError, match="bidirectional"):
+        Smoother(joints=3, hidden_size=8, base="kalman_rts", fps=25.0)
+    model = Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, base="kalman_rts",
+                     base_params=params, fps=25.0).double()
+    out, _ = model(a, b, valid, valid)
+    assert (out - batched).abs().max() < 0.05

@@ -46,9 +46,11 @@ class _Track:
 
 
 def _usable(view: np.ndarray, valid: np.ndarray, norm_tolerance: float | None) -> np.ndarray:
-    """(T, J): the cells a view may measure: frames it holds and, with a tolerance, quaternions
-    whose norm is within it of 1 (lost tracking leaves non-unit values)."""
-    ok = np.repeat(np.asarray(valid, bool)[:, None], view.shape[1], axis=1)
+    """(T, J): the cells a view may measure: frames it holds (``valid`` per frame (T,), or per
+    frame and joint (T, J)) and, with a tolerance, quaternions whose norm is within it of 1 (lost
+    tracking leaves non-unit values)."""
+    valid = np.asarray(valid, bool)
+    ok = np.broadcast_to(valid[:, None] if valid.ndim == 1 else valid, view.shape[:2]).copy()
     if norm_tolerance is not None:
         ok &= np.abs(np.linalg.norm(view, axis=-1) - 1.0) <= norm_tolerance
     return ok

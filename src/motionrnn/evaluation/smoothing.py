@@ -62,7 +62,6 @@ FIXED: dict[str, Method] = {
 }
 
 
-METRICS = ("l1", "geodesic_deg", "mpjpe_mm", "accel_error")
 
 
 def choose_parameters(validation: NoisySet, fps: float, metric: str | tuple[str, ...] = "l1",

@@ -13,7 +13,7 @@ from motionrnn.data.noise import NoiseConfig, synthesize_set
 from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, choose_parameters,
                                             dead_view_limitation, evaluate_set, plot_frames, plot_l1_distribution,
                                             plot_per_motion_l1, rows_csv, summarize)
-from motionrnn.evaluation.statistics import compare_methods, comparison_table
+from motionrnn.evaluation.statistics import paired_comparison
 from motionrnn.inference import smooth_views
 from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
@@ -68,9 +68,19 @@ def _comparisons(rows: list[dict], summary: dict, learned: dict, seed: int) -> l
         causal = task == "smoother_online"
         for metric in METRICS:
             rival = best_classical(summary, metric, causal)
-            out.append({"model": name, "rival": rival, "metric": metric,
-                        **compare_methods(rows, name, rival, metric, seed=seed)})
+            stats = paired_comparison(rows, name, rival, metrics=(metric,), seed=seed)[metric]
+            out.append({"model": name, "rival": rival, "metric": metric, **stats})
     return out
+
+
+def comparison_table(comparisons: list[dict]) -> str:
+    lines = ["| learned | metric | best classical on it | learned mean | classical mean | mean difference "
+             "[95% interval] | relative | interval excludes 0 |", "|---|---|---|---|---|---|---|---|"]
+    for c in comparisons:
+        lines.append(f"| {c['model']} | {c['metric']} | {c['rival']} | {c['mean_x']:.4g} | {c['mean_y']:.4g} | "
+                     f"{c['mean_difference']:+.4g} [{c['low']:+.4g}, {c['high']:+.4g}] | {c['relative']:+.1%} | "
+                     f"{'yes' if c['excludes_zero'] else 'no'} |")
+    return "\n".join(lines) + "\n"
 
 
 def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
@@ -106,7 +116,7 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     metrics, csv_rows = {}, []
     first_estimates = None
     for key, (title, test_set, val_set) in forms.items():
-        chosen = choose_parameters(val_set, fps, skeletons, unit_mm)
+        chosen = choose_parameters(val_set, fps, METRICS, skeletons, unit_mm)
         methods = {name: (lambda a, b, f=f: f(a, b, fps)) for name, f in FIXED.items()}
         per_metric = {}
         for name, (method, _) in CLASSICAL.items():

@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import nn
 
+from motionrnn.baselines.kalman import kalman_rts
 from motionrnn.geometry.torch_quaternion import qnormalize, sign_aligned_mean, sign_free_l1
 from motionrnn.models.network import RecurrentEncoderDecoder
 
 FUSIONS = ("none", "mean", "gate")
+# A classical estimate the offline model starts from: an input, and a candidate of the gate.
+BASES = ("none", "kalman_rts")
 # The causal default: view A and view B at this frame and at the previous one. The previous frames
 # let a causal model bridge a frame that is lost in both views without feeding back its output.
 CAUSAL_TAPS = (0, -1)
@@ -37,6 +41,21 @@ def reliability_features(view_a, view_b, valid_a, valid_b, previous) -> torch.Te
     return torch.stack([torch.where(h[..., None], f, torch.ones_like(f)) for f, h in zip(features, held)], dim=-1)
 
 
+@torch.no_grad()
+def base_estimate(view_a, view_b, valid_a, valid_b, fps: float, params: dict) -> torch.Tensor:
+    """The robust two-view RTS smoother (baselines.kalman) of every sequence of a batch (B, T, J, 4),
+    run once over all of them: the batch's sequences become joints of one (T, B * J) problem."""
+    batch, time, joints = view_a.shape[:3]
+
+    def as_columns(x):  # (B, T, J, ...) -> (T, B * J, ...)
+        return x.detach().double().cpu().numpy().swapaxes(0, 1).reshape((time, batch * joints) + x.shape[3:])
+
+    masks = [np.repeat(v.detach().cpu().numpy().T, joints, axis=1) for v in (valid_a, valid_b)]
+    out = kalman_rts(as_columns(view_a), as_columns(view_b), masks[0], masks[1], fps, **params)
+    out = out.reshape(time, batch, joints, 4).swapaxes(0, 1)
+    return torch.as_tensor(np.ascontiguousarray(out), dtype=view_a.dtype, device=view_a.device)
+
+
 def _tapped(x: torch.Tensor, history: torch.Tensor, taps: tuple[int, ...], pad_value) -> torch.Tensor:
     """x (B, T, ...) read at t + d for every tap d: (B, T, len(taps), ...). Frames before the
     sequence come from ``history`` (the last frames of the previous chunk, or padding), frames
@@ -62,6 +81,10 @@ class Smoother(nn.Module):
       correction can then remove what no average removes. The estimate takes the sign of the
       candidate it trusts most: a view's own sign, never one borrowed from a lost-tracking spike.
 
+    ``base`` (offline only): a classical estimate of the whole sequence (the robust RTS smoother of
+    both views, ``base_params`` and ``fps`` its settings) is fed as an input and is one more
+    candidate of the gate, which starts out trusting it: the model starts where the filter is.
+
     ``bidirectional`` reads whole windows both ways and may use future taps (offline only). The
     causal model (taps <= 0) runs online, one frame or chunk at a time: the returned state carries
     the recurrent state and the last input frames, so that chunked and whole-motion results agree.
@@ -69,10 +92,16 @@ class Smoother(nn.Module):
 
     def __init__(self, joints: int, hidden_size: int, num_layers: int = 2, cell: str = "lstm",
                  fusion: str = "gate", features: bool = True, bidirectional: bool = False, use_masks: bool = False,
-                 taps: tuple[int, ...] = CAUSAL_TAPS):
+                 taps: tuple[int, ...] = CAUSAL_TAPS, base: str = "none", base_params: dict | None = None,
+                 fps: float | None = None):
         super().__init__()
         if fusion not in FUSIONS:
             raise ValueError(f"fusion must be one of {FUSIONS}, got {fusion!r}")
+        if base not in BASES:
+            raise ValueError(f"base must be one of {BASES}, got {base!r}")
+        if base != "none" and not (bidirectional and fps and fusion == "gate"):
+            raise ValueError(f"base {base!r} smooths whole sequences: it needs a bidirectional gate model and fps")
+        self.base, self.base_params, self.fps = base, dict(base_params or {}), fps
         taps = tuple(int(d) for d in taps)
         if not taps or 0 not in taps or len(set(taps)) != len(taps):
             raise ValueError(f"taps must be distinct frame offsets including 0, got {list(taps)}")
@@ -82,7 +111,8 @@ class Smoother(nn.Module):
         self.use_masks, self.bidirectional = use_masks, bidirectional
         self.history = max(1, -min(taps))  # input frames a stream carries into its next chunk
         inputs = 8 * joints + (2 if use_masks else 0) + (5 * joints if features else 0)
-        candidates = 2 * len(taps)
+        inputs += 6 * joints if base != "none" else 0  # the base, and each view's distance from it
+        candidates = 2 * len(taps) + (base != "none")
         self.gate_size = candidates * joints if fusion == "gate" else 0
         self.net = RecurrentEncoderDecoder(inputs, 4 * joints + self.gate_size, hidden_size, num_layers, cell,
                                            bidirectional)
@@ -91,8 +121,10 @@ class Smoother(nn.Module):
                 self.net.decoder.weight.mul_(0.1)
                 self.net.decoder.bias.zero_()
                 if fusion == "gate":
-                    logits = self.net.decoder.bias.view(-1)[4 * joints :].view(joints, len(taps), 2)
-                    logits[:, [k for k, d in enumerate(taps) if d != 0]] = -3.0
+                    logits = self.net.decoder.bias.view(-1)[4 * joints :].view(joints, candidates)
+                    view_logits = logits[:, : 2 * len(taps)].view(joints, len(taps), 2)
+                    view_logits[:, [k for k, d in enumerate(taps) if d != 0]] = -3.0
+                    logits[:, 2 * len(taps) :] = 3.0  # the base
 
     def forward(self, view_a: torch.Tensor, view_b: torch.Tensor, valid_a: torch.Tensor, valid_b: torch.Tensor,
                 state=None):
@@ -111,6 +143,11 @@ class Smoother(nn.Module):
             parts += [valid_a[..., None].to(view_a.dtype), valid_b[..., None].to(view_a.dtype)]
         if self.features:
             parts.append(reliability_features(*inputs, previous).reshape(batch, time, -1))
+        base = None
+        if self.base != "none":
+            base = base_estimate(*inputs, self.fps, self.base_params)
+            parts += [base.reshape(batch, time, -1), sign_free_l1(qnormalize(view_a), base),
+                      sign_free_l1(qnormalize(view_b), base)]
         out, rnn_state = self.net(torch.cat(parts, dim=-1), rnn_state)
         state = (rnn_state, tuple(torch.cat([h, x], dim=1)[:, -self.history:] for x, h in zip(inputs, history)))
         correction = out[..., : 4 * self.joints].reshape(batch, time, self.joints, 4)
@@ -118,10 +155,10 @@ class Smoother(nn.Module):
             return correction, state
         if self.fusion == "mean":
             return qnormalize(correction + sign_aligned_mean(view_a, view_b, valid_a, valid_b)), state
-        logits = out[..., 4 * self.joints :].reshape(batch, time, self.joints, len(self.taps) * 2)
-        return self._gate(inputs, history, logits, correction), state
+        logits = out[..., 4 * self.joints :].reshape(batch, time, self.joints, -1)
+        return self._gate(inputs, history, logits, correction, base), state
 
-    def _gate(self, inputs, history, logits, correction):
+    def _gate(self, inputs, history, logits, correction, base=None):
         view_a, view_b, valid_a, valid_b = inputs
         hist_a, hist_b, hist_va, hist_vb = history
         hist_a, hist_b = qnormalize(hist_a), qnormalize(hist_b)
@@ -131,6 +168,9 @@ class Smoother(nn.Module):
         candidates = torch.stack([cand_a, cand_b], dim=3).flatten(2, 3).transpose(2, 3)
         held_a, held_b = _tapped(valid_a, hist_va, self.taps, False), _tapped(valid_b, hist_vb, self.taps, False)
         held = torch.stack([held_a, held_b], dim=3).flatten(2, 3)                     # (B, T, 2 * taps)
+        if base is not None:
+            candidates = torch.cat([candidates, base[..., None, :]], dim=-2)
+            held = torch.cat([held, torch.ones_like(held[..., :1])], dim=-1)
         logits = logits.masked_fill(~held[:, :, None, :], -1e4)
         weights = torch.softmax(logits, dim=-1)                                      # (B, T, J, C)
         trusted = torch.gather(candidates, -2, weights.argmax(-1)[..., None, None].expand(-1, -1, -1, 1, 4))

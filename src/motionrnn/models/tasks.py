@@ -83,7 +83,8 @@ class SmootherTask(_Task):
         self.save_hyperparameters()
         self.model = Smoother(joints, model["hidden_size"], model["num_layers"], model["cell"], smoother["fusion"],
                               smoother["features"], smoother["bidirectional"], smoother["use_masks"],
-                              tuple(smoother.get("taps", (0, -1))))
+                              tuple(smoother.get("taps", (0, -1))), smoother.get("base", "none"),
+                              smoother.get("base_params"), fps)
         self.train_loss = LOSSES[smoother["loss"]]
         weights = (smoother.get("position_weight", 0.0), smoother.get("acceleration_weight", 0.0))
         self.pose_loss = None
