@@ -120,19 +120,23 @@ stages:
     cmd: python -m motionrnn.stages.evaluate_predictor
     deps:
       - src/motionrnn/stages/evaluate_predictor.py
-      - src/motionrnn/evaluation/evaluate.py
+      - src/motionrnn/evaluation/evaluate_prediction.py
       - src/motionrnn/tracking.py
       - src/motionrnn/evaluation/prediction.py
+      - src/motionrnn/evaluation/prediction_report.py
       - src/motionrnn/evaluation/h36m_protocol.py
       - src/motionrnn/geometry
       - src/motionrnn/models
+      - conf/reported/table3.csv
       - data/resampled
-      - models/predictor
+      - models/predictor   # one per folder of evaluation.predictors
     params:
       - prediction_dataset.name
       - prediction_dataset.actions
       - prediction_dataset.split
-      - model.cell
+      - paths.paper_table3
+      - evaluation.predictors
+      - evaluation.compare_with
     metrics:
       - reports/prediction/metrics.json:
           cache: false

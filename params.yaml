@@ -195,6 +195,7 @@ paths:
   noisy: data/noisy
   models: models
   reports: reports
+  paper_table3: conf/reported/table3.csv
 resample:
   fps: 25
   min_frames: 60
@@ -231,6 +232,12 @@ smoother:
     dead_view_mode: missing
   - weight: 0.1
     dropped_frame_p: 0.1
+evaluation:
+  predictors:
+  - predictor
+  compare_with:
+  - Our model
+  - QuaterNet
 mlflow:
   tracking_uri: sqlite:///mlflow.db
   artifact_location: mlartifacts

@@ -20,6 +20,7 @@ paths:
   noisy: data/noisy
   models: models
   reports: reports
+  paper_table3: conf/reported/table3.csv   # the paper's Table 3 as transcribed, with each row's source
 
 resample:
   fps: 25          # target frame rate of every motion
@@ -57,6 +58,12 @@ smoother:
     - {weight: 0.1, dead_view_fraction: 1.0, dead_view_mode: noise}     # one view pure noise
     - {weight: 0.1, dead_view_fraction: 1.0, dead_view_mode: missing}   # one view missing
     - {weight: 0.1, dropped_frame_p: 0.1}                               # frames missing from the views
+
+evaluation:
+  predictors: [predictor]  # folders under paths.models whose best.ckpt is a measured row of
+                           #   reports/prediction, named by its cell (add each to the stage's deps)
+  compare_with: [Our model, QuaterNet]  # rows of paths.paper_table3 each measured row counts its
+                                        #   cells at or below
 
 mlflow:
   tracking_uri: sqlite:///mlflow.db

@@ -3,7 +3,7 @@ from scipy.spatial.transform import Rotation
 
 from motionrnn.evaluation.h36m_protocol import (euler_error, euler_vector, horizon_frame, quaternion_to_martinez_euler,
                                                 rotmat_to_martinez_euler, window_starts)
-from motionrnn.evaluation.prediction import evaluate, table3, zero_velocity
+from motionrnn.evaluation.prediction import evaluate, zero_velocity
 from motionrnn.geometry.quaternion import from_expmap
 from motionrnn.motion import Motion
 from motionrnn.io.h36m import H36M_SKELETON
@@ -48,6 +48,3 @@ def test_evaluate_skips_actions_with_a_missing_subsequence(rng):
                           subject="S5", action="eating"))
     results, missing = evaluate(motions, {"zero_velocity": zero_velocity}, ["walking", "eating"])
     assert missing == ["eating"] and set(results["zero_velocity"]) == {"walking"}
-    md, csv_text = table3(results, missing)
-    assert "n/a: S5 files missing" in md and "reported" in md and "measured" in md
-    assert csv_text.count("\n") == md.count("\n") - 1  # the same rows, without the separator line

@@ -110,13 +110,15 @@ def test_paper_noise_on_the_iclone_training_split_has_the_paper_statistics():
 @requires_data("h36m", "S5")
 def test_zero_velocity_reproduces_the_published_errors():
     from motionrnn.evaluation.prediction import evaluate, zero_velocity
+    from motionrnn.evaluation.prediction_report import read_reported
 
+    published = read_reported(ROOT / compose(conf_dir=ROOT / "conf")["paths"]["paper_table3"]).row("Zero-velocity")
     cfg = dict(config("h36m"), subjects=["S5"], actions=["walking", "eating", "smoking", "discussion"])
     motions = [resample(m, 25) for m in ingest_dataset(cfg).motions]
     results, missing = evaluate(motions, {"zero_velocity": zero_velocity}, cfg["actions"])
-    published = {"walking": (0.39, 0.68, 0.99, 1.15), "eating": (0.27, 0.48, 0.73, 0.86),
-                 "smoking": (0.26, 0.48, 0.97, 0.95)}
     assert missing == ["discussion"]
-    for action, values in published.items():
-        measured = [results["zero_velocity"][action][str(h)] for h in (80, 160, 320, 400)]
-        assert np.allclose(measured, values, atol=0.005), (action, measured)
+    compared = [(a, ms) for a, ms in published.cells if a != "discussion"]
+    assert len(compared) == 12
+    for action, ms in compared:
+        measured = results["zero_velocity"][action][str(ms)]
+        assert abs(measured - published.cells[(action, ms)]) <= 0.005, (action, ms, measured)

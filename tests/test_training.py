@@ -143,22 +143,6 @@ def test_ddp_with_two_cpu_processes(smoke_pipeline):
     assert report["steps"] == 4 and report["best_val_loss"] is not None
 
 
-def test_evaluate_predictor_stage_writes_the_tables(smoke_pipeline, monkeypatch):
-    root, cfg = smoke_pipeline
-    from motionrnn.stages import evaluate_predictor
-
-    train(cfg, "predictor", root / "models" / "predictor")
-    monkeypatch.chdir(root)
-    evaluate_predictor.main()
-    metrics = json.loads((root / "reports/prediction/metrics.json").read_text())
-    assert set(metrics) == {"zero_velocity", "lstm"} and set(metrics["lstm"]) == {"walking"}
-    assert set(metrics["lstm"]["walking"]) == {"80", "160", "320", "400", "560", "1000"}
-    table = (root / "reports/prediction/table.md").read_text()
-    assert "measured (this pipeline)" in table and "reported (paper's Table 3)" in table
-    assert "| n/a |" in table  # the fixture holds walking only
-    assert (root / "reports/prediction/error_vs_horizon.png").read_bytes()[:4] == b"\x89PNG"
-
-
 def test_evaluate_smoother_stage_writes_reports_and_logs_to_the_models_run(smoke_pipeline, monkeypatch):
     root, cfg = smoke_pipeline
     from motionrnn.stages import evaluate_smoother

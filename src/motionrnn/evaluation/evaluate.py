@@ -7,12 +7,8 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-import torch
-
 from motionrnn.config import get
 from motionrnn.data.noise import NoiseConfig, synthesize_set
-from motionrnn.evaluation.prediction import all_actions_table, evaluate, plot_error_vs_horizon, table3, zero_velocity
 from motionrnn.evaluation.smoothing import (CLASSICAL, FIXED, choose_parameters, dead_view_limitation, evaluate_set,
                                             markdown_table, plot_frames, plot_l1_distribution, plot_per_motion_l1,
                                             rows_csv, summarize)
@@ -20,46 +16,14 @@ from motionrnn.inference import smooth_views
 from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
 from motionrnn.io.views import load_noisy_set
-from motionrnn.models.tasks import PredictorTask, SmootherTask
+from motionrnn.models.tasks import SmootherTask
 from motionrnn.tracking import flat_metrics
-
-
-def load_predictor(path: Path):
-    """A predict(observed, steps) function of numpy arrays from a checkpoint."""
-    model = PredictorTask.load_from_checkpoint(path, map_location="cpu").model.eval()
-
-    def predict(observed: np.ndarray, steps: int) -> np.ndarray:
-        return model.predict(torch.as_tensor(observed, dtype=torch.float32), steps).double().numpy()
-
-    return predict
 
 
 def load_smoother(path: Path):
     """A function (view A, view B) -> estimate over a whole motion, from a checkpoint."""
     model = SmootherTask.load_from_checkpoint(path, map_location="cpu").model.eval()
     return lambda a, b: smooth_views(model, a.rotations, b.rotations, a.valid, b.valid)
-
-
-def evaluate_predictor(cfg: dict) -> tuple[Path, dict[str, float]]:
-    """The test subject's errors by the Martinez et al. protocol for the zero-velocity baseline and
-    paths.models/predictor/best.ckpt, written to paths.reports/prediction; returns that folder and
-    the flat metrics."""
-    dataset = get(cfg, "prediction_dataset")
-    motions, _ = load_store(Path(get(cfg, "paths.resampled")) / f"{dataset['name']}.npz")
-    test_subjects = get(cfg, "prediction_dataset.split.test")
-    methods = {"zero_velocity": zero_velocity,
-               get(cfg, "model.cell"): load_predictor(Path(get(cfg, "paths.models")) / "predictor" / "best.ckpt")}
-    results, missing = evaluate(motions, methods, list(dataset["actions"]), subject=str(test_subjects[0]))
-    out = Path(get(cfg, "paths.reports")) / "prediction"
-    md, csv_text = table3(results, missing)
-    note = (f"\nEuler-angle error on {test_subjects[0]} (Martinez et al. 2017 protocol, 8 windows per action). "
-            f"Actions without both sub-sequences: {', '.join(missing) or 'none'}.\n")
-    write_text(out / "table.md", md + note)
-    write_text(out / "table.csv", csv_text)
-    write_text(out / "all_actions.md", all_actions_table(results) + note)
-    write_text(out / "metrics.json", json.dumps(results, indent=2) + "\n")
-    plot_error_vs_horizon(results, out / "error_vs_horizon.png")
-    return out, flat_metrics(results, "test_euler")
 
 
 def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:

@@ -1,12 +1,13 @@
 """DVC stage `evaluate_predictor`: the test subject's errors by the Martinez et al. protocol for
-the zero-velocity baseline and the trained predictor, as tables, metrics and a figure."""
+the zero-velocity baseline and every trained predictor evaluation.predictors names, beside the
+paper's published rows, as tables, metrics and a figure."""
 
 from __future__ import annotations
 
 import torch
 
 from motionrnn.config import get, load_params
-from motionrnn.evaluation.evaluate import evaluate_predictor
+from motionrnn.evaluation.evaluate_prediction import evaluate_predictor
 from motionrnn.stages import run_stage
 from motionrnn.tracking import log_evaluation
 
