@@ -186,6 +186,11 @@ evaluation:
     dead_view_fraction: 0.1
     dead_view_mode: noise
     dropped_frame_p: 0.02
+  predictors:
+  - predictor
+  compare_with:
+  - Our model
+  - QuaterNet
 model:
   cell: lstm
   hidden_size: 256
@@ -213,6 +218,7 @@ paths:
   noisy: data/noisy
   models: models
   reports: reports
+  paper_table3: conf/reported/table3.csv
 resample:
   fps: 25
   min_frames: 60

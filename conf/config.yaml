@@ -21,6 +21,7 @@ paths:
   noisy: data/noisy
   models: models
   reports: reports
+  paper_table3: conf/reported/table3.csv   # the paper's Table 3 as transcribed, with each row's source
 
 resample:
   fps: 25          # target frame rate of every motion
@@ -72,6 +73,12 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
     bidirectional: false
     base: none
     taps: [0, -1]
+
+evaluation:
+  predictors: [predictor]  # folders under paths.models whose best.ckpt is a measured row of
+                           #   reports/prediction, named by its cell (add each to the stage's deps)
+  compare_with: [Our model, QuaterNet]  # rows of paths.paper_table3 each measured row counts its
+                                        #   cells at or below
 
 mlflow:
   tracking_uri: sqlite:///mlflow.db
