@@ -172,7 +172,6 @@ stages:
     cmd: python -m motionrnn.stages.evaluate_smoother
     deps:
       - src/motionrnn/stages/evaluate_smoother.py
-      - src/motionrnn/evaluation/evaluate.py
       - src/motionrnn/tracking.py
       - src/motionrnn/inference.py
       - src/motionrnn/render.py

@@ -30,7 +30,7 @@ from motionrnn.geometry.quaternion import sign_aligned_mean
 from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
 from motionrnn.io.views import load_noisy_set
-from motionrnn.evaluation.evaluate import load_smoother
+from motionrnn.evaluation.smoothing_report import load_smoother
 from motionrnn.training import train
 
 PAPER = ["smoother.fusion=none", "smoother.features=false", "smoother.loss=l1", "smoother.fresh_noise=false"]

@@ -96,7 +96,7 @@ def test_the_stage_module_imports_none_of_the_smoother_stack():
     loaded = done.stdout.split()
     assert "motionrnn.evaluation.evaluate_prediction" in loaded
     smoother_stack = ("motionrnn.inference", "motionrnn.baselines", "motionrnn.data.noise", "motionrnn.io.views",
-                      "motionrnn.evaluation.smoothing", "motionrnn.evaluation.noise", "motionrnn.evaluation.evaluate",
+                      "motionrnn.evaluation.smoothing", "motionrnn.evaluation.noise", "motionrnn.evaluation.smoothing_report",
                       "motionrnn.render")
     assert [m for m in loaded if m in smoother_stack or m.startswith(tuple(f"{s}." for s in smoother_stack))] == []
 

@@ -74,7 +74,7 @@ def run_experiment(cfg: dict, job_dir: Path, overrides: list[str], parent_run_id
     the error as a tag) before the error propagates."""
     import torch
 
-    from motionrnn.evaluation.evaluate import evaluate_smoother
+    from motionrnn.evaluation.smoothing_report import evaluate_smoother
     from motionrnn.evaluation.evaluate_prediction import evaluate_predictor
     from motionrnn.training import run_tags, train
 

@@ -62,8 +62,6 @@ FIXED: dict[str, Method] = {
 }
 
 
-
-
 def choose_parameters(validation: NoisySet, fps: float, metric: str | tuple[str, ...] = "l1",
                       skeletons: dict[str, Skeleton] | None = None, unit_mm: float = 1.0) -> dict:
     """Per classical method, the grid point with the lowest mean of ``metric`` on the validation
@@ -161,13 +159,6 @@ def rows_csv(rows: list[dict]) -> str:
     writer.writeheader()
     writer.writerows(rows)
     return buffer.getvalue()
-
-
-def markdown_table(summary: dict[str, dict[str, float]]) -> str:
-    lines = ["| method | L1 (Eq. 1) | geodesic (deg) | MPJPE (mm) | acceleration error (mm/frame²) |", "|---|---|---|---|---|"]
-    for method, m in sorted(summary.items(), key=lambda kv: kv[1]["l1"]):
-        lines.append(f"| {method} | {m['l1']:.3f} | {m['geodesic_deg']:.2f} | {m['mpjpe_mm']:.1f} | {m['accel_error']:.2f} |")
-    return "\n".join(lines) + "\n"
 
 
 def _save(fig, path: Path) -> None:
