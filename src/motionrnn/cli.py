@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from motionrnn.errors import UserError
+from motionrnn.io.files import check_output
 
 
 def _inspect(args: argparse.Namespace) -> None:
@@ -32,19 +33,12 @@ def _inspect(args: argparse.Namespace) -> None:
             print(f"  {name}  (parent: {motion.skeleton.names[parent] if parent >= 0 else '-'})")
 
 
-def _output(path: str, suffixes: tuple[str, ...]) -> Path:
-    out = Path(path)
-    if out.suffix.lower() not in suffixes:
-        raise UserError(f"{out}: the output must end in {' or '.join(suffixes)}")
-    return out
-
-
 def _smooth(args: argparse.Namespace) -> None:
     from motionrnn.inference import load_checkpoint, smooth_motions
     from motionrnn.io import read_motion
     from motionrnn.io.bvh import write_bvh
 
-    out = _output(args.output, (".bvh",))
+    out = check_output(args.output, (".bvh",), (args.view_a, args.view_b, args.checkpoint))
     trained = load_checkpoint(args.checkpoint, "smoother")
     result = smooth_motions(trained, read_motion(args.view_a), read_motion(args.view_b), args.online,
                             progress=sys.stderr.isatty())
@@ -60,7 +54,7 @@ def _predict(args: argparse.Namespace) -> None:
     from motionrnn.io import read_motion
     from motionrnn.io.bvh import write_bvh
 
-    out = _output(args.output, (".bvh",))
+    out = check_output(args.output, (".bvh",), (args.motion, args.checkpoint))
     trained = load_checkpoint(args.checkpoint, "predictor")
     motion = predict_motion(trained, read_motion(args.motion), args.frames)
     write_bvh(motion, out)
@@ -69,8 +63,9 @@ def _predict(args: argparse.Namespace) -> None:
 
 def _render(args: argparse.Namespace) -> None:
     from motionrnn.io import read_motion
-    from motionrnn.render import animate, still_strip
+    from motionrnn.render import ANIMATION_SUFFIXES, STILL_SUFFIXES, animate, still_strip
 
+    check_output(args.output, STILL_SUFFIXES if args.frames else ANIMATION_SUFFIXES, tuple(args.files))
     labels = args.labels.split(",") if args.labels else [Path(f).stem for f in args.files]
     if len(labels) != len(args.files):
         raise UserError(f"--labels names {len(labels)} motions, {len(args.files)} files were given")
@@ -87,7 +82,7 @@ def _noisy(args: argparse.Namespace) -> None:
     from motionrnn.io import read_motion
     from motionrnn.io.bvh import write_bvh
 
-    out = _output(args.output, (".bvh",))
+    out = check_output(args.output, (".bvh",), (args.motion,))
     write_bvh(synthetic_recording(read_motion(args.motion), args.seed), out)
     print(f"{out}: a noisy recording of {args.motion} (paper noise, seed {args.seed})")
 

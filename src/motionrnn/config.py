@@ -27,11 +27,29 @@ def compose(overrides: list[str] | None = None, conf_dir: Path = DEFAULT_CONF_DI
     from hydra import initialize_config_dir
     from omegaconf import OmegaConf
 
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
     register_resolvers()
-    with initialize_config_dir(str(Path(conf_dir).resolve()), version_base=None):
-        cfg = hydra_compose(config_name=config_name, overrides=overrides or [])
-    OmegaConf.resolve(cfg)
+    try:
+        with initialize_config_dir(str(Path(conf_dir).resolve()), version_base=None):
+            cfg = hydra_compose(config_name=config_name, overrides=overrides or [])
+        OmegaConf.resolve(cfg)
+    except (HydraException, OmegaConfBaseException) as exc:
+        raise _config_error(exc, config_name) from None
     return OmegaConf.to_container(cfg)
+
+
+def _config_error(exc: Exception, config_name: str) -> ConfigError:
+    """Hydra's and OmegaConf's several-line messages as one line naming the key (or group)."""
+    from hydra.errors import MissingConfigException, OverrideParseException
+
+    if isinstance(exc, MissingConfigException) and exc.missing_cfg_file and exc.options is not None:
+        group, _, name = exc.missing_cfg_file.rpartition("/")
+        return ConfigError(group or config_name, f"no option {name!r}; available: {', '.join(exc.options)}")
+    key = (exc.override if isinstance(exc, OverrideParseException) else getattr(exc, "full_key", None)) or "overrides"
+    message = str(exc).split("Config search path:")[0]
+    return ConfigError(key, " ".join(message.split()))
 
 
 def dump_params(path: Path = DEFAULT_PARAMS, overrides: list[str] | None = None, conf_dir: Path = DEFAULT_CONF_DIR) -> None:
@@ -81,7 +99,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. resample.fps=30")
     parser.add_argument("-o", "--output", type=Path, default=DEFAULT_PARAMS)
     args = parser.parse_args(argv)
-    dump_params(args.output, args.overrides)
+    from motionrnn.stages import run_stage
+
+    run_stage(lambda: dump_params(args.output, args.overrides))
 
 
 if __name__ == "__main__":

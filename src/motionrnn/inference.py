@@ -10,7 +10,9 @@ back and embedded into the input hierarchy (motion.embed_joints).
 from __future__ import annotations
 
 import logging
+import pickle
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,15 +51,30 @@ def load_checkpoint(path: str | Path, task: str) -> Trained:
     if not path.is_file():
         raise UserError(f"{path}: no such checkpoint (train one with `dvc repro train_{task}`, or give --checkpoint)")
     task_class = {"smoother": SmootherTask, "predictor": PredictorTask}[task]
+    if not _looks_like_torch_file(path):
+        raise DataFormatError(path, f"not a {task} checkpoint: not a PyTorch file (empty, truncated or another format)")
     try:
         module = task_class.load_from_checkpoint(path, map_location="cpu")
-    except (RuntimeError, KeyError, TypeError, EOFError, OSError) as exc:
-        raise DataFormatError(path, f"not a {task} checkpoint ({type(exc).__name__}: {exc})") from None
+    # What torch.load and Lightning raise on a damaged file or another model's checkpoint.
+    except (pickle.UnpicklingError, RuntimeError, KeyError, IndexError, TypeError, AttributeError, ValueError,
+            EOFError, OSError) as exc:
+        if isinstance(exc, pickle.UnpicklingError):  # torch's message suggests unsafe loading: not ours to give
+            reason = "it holds more than tensors and plain values, or is damaged"
+        else:
+            reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else "no details"
+        raise DataFormatError(path, f"not a {task} checkpoint ({type(exc).__name__}: {reason})") from None
     hparams = dict(module.hparams)
     if not hparams.get("joint_names") or not hparams.get("fps"):
         raise DataFormatError(path, "the checkpoint does not record the joint names and frame rate it was trained on "
                                     f"(trained before they were recorded): retrain it with `dvc repro train_{task}`")
     return Trained(module.model.eval(), list(hparams["joint_names"]), float(hparams["fps"]), path, hparams)
+
+
+def _looks_like_torch_file(path: Path) -> bool:
+    """torch.save writes a zip archive (a pickle in older versions): anything else, text or a
+    truncated archive, would only give torch.load's puzzling errors."""
+    with open(path, "rb") as f:
+        return f.read(1) == b"\x80" or zipfile.is_zipfile(f)  # b"\x80": the pickle protocol opcode
 
 
 def model_frames(motion: Motion, trained: Trained) -> Motion:

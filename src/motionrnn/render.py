@@ -17,6 +17,8 @@ log = logging.getLogger(__name__)
 
 # Screen axes per up axis: (horizontal, vertical) coordinate indices of a front view.
 SCREEN_AXES = {"y": (0, 1), "z": (0, 2)}
+ANIMATION_SUFFIXES = (".gif", ".mp4")
+STILL_SUFFIXES = (".png",)
 
 
 def _pyplot():
@@ -79,8 +81,8 @@ def animate(motions: list[Motion], labels: list[str], path: str | Path, fps: flo
 
     plt = _pyplot()
     path = Path(path)
-    if path.suffix.lower() not in (".gif", ".mp4"):
-        raise UserError(f"{path}: an animation is written as .gif or .mp4")
+    if path.suffix.lower() not in ANIMATION_SUFFIXES:
+        raise UserError(f"{path}: an animation is written as {' or '.join(ANIMATION_SUFFIXES)}")
     if path.suffix.lower() == ".mp4" and not animation.writers.is_available("ffmpeg"):
         path = path.with_suffix(".gif")
         log.warning("ffmpeg is not installed: writing %s instead of an MP4", path)
@@ -113,8 +115,8 @@ def still_strip(motions: list[Motion], labels: list[str], path: str | Path, coun
     if count < 1:
         raise UserError(f"--frames must be at least 1, got {count}")
     path = Path(path)
-    if path.suffix.lower() != ".png":
-        raise UserError(f"{path}: a strip of stills is written as .png")
+    if path.suffix.lower() not in STILL_SUFFIXES:
+        raise UserError(f"{path}: a strip of stills is written as {' or '.join(STILL_SUFFIXES)}")
     motions = _common_frames(motions, motions[0].fps)
     frames = np.linspace(0, motions[0].num_frames - 1, count).astype(int)
     fig, axes = plt.subplots(len(motions), count, figsize=(1.3 * count, 1.8 * len(motions)), squeeze=False)

@@ -22,6 +22,7 @@ import numpy as np
 
 from motionrnn.errors import ConfigError
 from motionrnn.geometry.quaternion import qnormalize
+from motionrnn.io.views import NoisySet, NoisyView
 
 
 @dataclass(frozen=True)
@@ -111,34 +112,6 @@ def noise_mix(base: Mapping, entries: list[Mapping], prefix: str = "smoother.tra
             raise ConfigError(f"{key}.weight", f"must be a positive number, got {weight!r}")
         mix.append((float(weight), NoiseConfig.from_dict({**base, **overrides}, prefix=key)))
     return mix
-
-
-@dataclass
-class NoisyView:
-    """One noisy recording of a motion.
-
-    rotations (T, J, 4) are the noisy quaternions (zero where ``valid`` is False); lost (T, J)
-    marks lost-tracking joints; valid (T,) marks frames the view holds; scales are the drawn
-    thB, thI, thL; dead is True when the whole view is noise or missing.
-    """
-
-    rotations: np.ndarray
-    lost: np.ndarray
-    valid: np.ndarray
-    scales: dict[str, float]
-    dead: bool = False
-
-
-@dataclass
-class NoisySet:
-    """For each motion of a split: its name, clean quaternions (T, J, 4) and views A and B."""
-
-    names: list[str]
-    clean: list[np.ndarray]
-    views: list[tuple[NoisyView, NoisyView]]
-
-    def __len__(self) -> int:
-        return len(self.names)
 
 
 def motion_rng(seed: int, name: str, epoch: int = 0) -> np.random.Generator:

@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from motionrnn.data.noise import NoiseConfig, NoisySet, synthesize_set
+from motionrnn.data.noise import NoiseConfig, synthesize_set
+from motionrnn.io.views import NoisySet
 from motionrnn.data.splits import SPLITS
 from motionrnn.io.views import save_noisy_set
 from motionrnn.motion import Motion

@@ -6,7 +6,8 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from motionrnn.data.noise import NoiseConfig, NoisySet, synthesize_pair
+from motionrnn.data.noise import NoiseConfig, synthesize_pair
+from motionrnn.io.views import NoisySet
 
 
 def window_index(lengths: list[int], length: int, stride: int = 1) -> np.ndarray:

@@ -8,7 +8,7 @@ import numpy as np
 
 from motionrnn.evaluation.metrics import l1_distance
 from motionrnn.io.files import atomic_output
-from motionrnn.data.noise import NoisySet
+from motionrnn.io.views import NoisySet
 
 
 def noise_statistics(data: NoisySet) -> dict[str, dict[str, float]]:

@@ -11,11 +11,11 @@ from typing import Callable
 import numpy as np
 
 from motionrnn.baselines import filters
-from motionrnn.data.noise import NoisySet, NoisyView
 from motionrnn.evaluation.metrics import l1_distance
 from motionrnn.geometry.kinematics import forward_kinematics
 from motionrnn.geometry.quaternion import qnormalize
 from motionrnn.io.files import atomic_output
+from motionrnn.io.views import NoisySet, NoisyView
 from motionrnn.motion import Skeleton
 from motionrnn.render import draw_skeleton
 

@@ -5,10 +5,11 @@ from __future__ import annotations
 import gzip
 import os
 import tempfile
+import zlib
 from contextlib import contextmanager
 from pathlib import Path
 
-from motionrnn.errors import DataFormatError
+from motionrnn.errors import DataFormatError, UserError
 
 
 def read_text(path: str | Path) -> str:
@@ -23,11 +24,37 @@ def read_text(path: str | Path) -> str:
                 text = f.read()
         else:
             text = path.read_text(encoding="utf-8")
-    except (OSError, EOFError, UnicodeDecodeError) as exc:
+    except (OSError, EOFError, zlib.error, UnicodeDecodeError) as exc:  # zlib: a corrupt deflate stream
         raise DataFormatError(path, f"cannot be read ({exc})") from exc
     if not text.strip():
         raise DataFormatError(path, "empty file")
     return text
+
+
+def check_output(path: str | Path, suffixes: tuple[str, ...], inputs: tuple[str | Path, ...] = ()) -> Path:
+    """The output path of a command, checked before any work is done: its suffix; that it is
+    neither a folder nor one of ``inputs`` (also through another path or a link); and that its
+    nearest existing folder is a folder we may write in (atomic_output creates the rest)."""
+    out = Path(path)
+    if out.suffix.lower() not in suffixes:
+        raise UserError(f"{out}: the output must end in {' or '.join(suffixes)}")
+    if out.is_dir():
+        raise UserError(f"{out}: is a folder; give the name of the file to write")
+    for source in inputs:
+        if out.exists() and Path(source).exists() and os.path.samefile(out, source):
+            raise UserError(f"{out}: is the input {source}; writing it would replace the input")
+    folder = out.parent
+    while not folder.exists():
+        folder = folder.parent
+    if not folder.is_dir():
+        raise UserError(f"{out}: {folder} is a file, not a folder")
+    try:
+        # Permission bits do not tell (root, read-only mounts): try to create a file there.
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise UserError(f"{out}: cannot write in folder {folder} ({exc.strerror})") from None
+    return out
 
 
 @contextmanager
@@ -35,8 +62,11 @@ def atomic_output(path: str | Path):
     """Yield a temporary path beside ``path``; on success it replaces ``path``, on error it is
     removed, so that readers never see a half-written file."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=path.parent)
+    except OSError as exc:
+        raise UserError(f"{path}: cannot be written ({exc.strerror})") from None
     os.close(fd)
     umask = os.umask(0)
     os.umask(umask)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -90,8 +91,10 @@ def read_npz(path: str | Path, what: str) -> dict[str, np.ndarray]:
     path = Path(path)
     if not path.is_file():
         raise DataFormatError(path, f"no such {what} (run the stage that writes it first: dvc repro)")
+    if not zipfile.is_zipfile(path):  # else np.load guesses a pickle or a bare .npy and fails obscurely
+        raise DataFormatError(path, f"not a {what}: not an .npz archive (empty, truncated or another format)")
     try:
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
-    except (OSError, ValueError, zipfile.BadZipFile) as exc:
-        raise DataFormatError(path, f"not a readable {what} ({exc})") from None
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error) as exc:
+        raise DataFormatError(path, f"not a readable {what} ({type(exc).__name__}: {exc})") from None

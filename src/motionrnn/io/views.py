@@ -1,17 +1,47 @@
-"""Noisy view sets on disk: for each motion of a split, its clean quaternions and two noisy views."""
+"""Noisy view sets, in memory and on disk: for each motion of a split, its clean quaternions and
+two noisy views (data/noise.py synthesizes them)."""
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from motionrnn.data.noise import NoisySet, NoisyView
+from motionrnn.errors import DataFormatError
 from motionrnn.io.files import atomic_output
 from motionrnn.io.store import read_npz, write_npz
 
 _VIEWS = ("a", "b")
+
+
+@dataclass
+class NoisyView:
+    """One noisy recording of a motion.
+
+    rotations (T, J, 4) are the noisy quaternions (zero where ``valid`` is False); lost (T, J)
+    marks lost-tracking joints; valid (T,) marks frames the view holds; scales are the drawn
+    thB, thI, thL; dead is True when the whole view is noise or missing.
+    """
+
+    rotations: np.ndarray
+    lost: np.ndarray
+    valid: np.ndarray
+    scales: dict[str, float]
+    dead: bool = False
+
+
+@dataclass
+class NoisySet:
+    """For each motion of a split: its name, clean quaternions (T, J, 4) and views A and B."""
+
+    names: list[str]
+    clean: list[np.ndarray]
+    views: list[tuple[NoisyView, NoisyView]]
+
+    def __len__(self) -> int:
+        return len(self.names)
 
 
 def save_noisy_set(path: str | Path, data: NoisySet, info: dict | None = None) -> None:
@@ -35,6 +65,13 @@ def save_noisy_set(path: str | Path, data: NoisySet, info: dict | None = None) -
 
 def load_noisy_set(path: str | Path) -> tuple[NoisySet, dict]:
     data = read_npz(path, "noisy view set")
+    try:
+        return _noisy_set(data), json.loads(str(data["info"]))
+    except KeyError as exc:  # another .npz, e.g. a motion store
+        raise DataFormatError(path, f"not a noisy view set: it lacks the array {exc.args[0]!r}") from None
+
+
+def _noisy_set(data: dict[str, np.ndarray]) -> NoisySet:
     starts = data["frame_start"]
     spans = [slice(starts[i], starts[i + 1]) for i in range(len(data["names"]))]
     views = []
@@ -52,5 +89,4 @@ def load_noisy_set(path: str | Path) -> tuple[NoisySet, dict]:
                 )
             )
         views.append(tuple(pair))
-    noisy = NoisySet([str(n) for n in data["names"]], [data["clean"][s].astype(np.float64) for s in spans], views)
-    return noisy, json.loads(str(data["info"]))
+    return NoisySet([str(n) for n in data["names"]], [data["clean"][s].astype(np.float64) for s in spans], views)
