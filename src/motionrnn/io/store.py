@@ -92,7 +92,7 @@ def read_npz(path: str | Path, what: str) -> dict[str, np.ndarray]:
     if not path.is_file():
         raise DataFormatError(path, f"no such {what} (run the stage that writes it first: dvc repro)")
     if not zipfile.is_zipfile(path):  # else np.load guesses a pickle or a bare .npy and fails obscurely
-        raise DataFormatError(path, f"not a {what}: not an .npz archive (empty, truncated or another format)")
+        raise DataFormatError(path, f"not a readable {what}: not an .npz archive (empty, truncated or another format)")
     try:
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
