@@ -2,6 +2,7 @@
 naming the file or key, exit status 2, refused before any work, nothing written, inputs intact."""
 
 import os
+import re
 import subprocess
 import sys
 import zipfile
@@ -227,3 +228,46 @@ def test_unknown_config_group_option_names_the_group_and_its_choices(tmp_path):
     assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr
     assert "'noise'" in done.stderr and "'nope'" in done.stderr and "paper, webcam" in done.stderr
     assert not out.exists()
+
+
+ASF = """:units
+  angle deg
+:root
+   order TX TY TZ RX RY RZ
+   axis XYZ
+:bonedata
+  begin
+     name a
+     direction 0 1 0
+     length 1
+     axis 0 0 0 {order}
+     dof rx ry {dof}
+  end
+  begin
+     name b
+     direction 0 1 0
+     length 1
+     axis 0 0 0 XYZ
+     dof rx
+  end
+:hierarchy
+  begin
+    root a
+    a b
+    {extra}
+  end
+"""
+
+
+@pytest.mark.parametrize("fault, message", [
+    ({"order": "QWE"}, r"s.asf:11: axis order 'QWE'"),
+    ({"dof": "rq"}, r"s.asf:12: unknown degrees of freedom \['rq'\]"),
+    ({"extra": "b a"}, r"s.asf:25: bone 'a' has a second parent 'b'"),  # a cycle: main never returned
+], ids=["axis_order", "dof", "cycle"])
+def test_asf_with_a_bad_axis_order_dof_or_cycle_is_one_line(tmp_path, capsys, fault, message):
+    asf = tmp_path / "s.asf"
+    asf.write_text(ASF.format(**{"order": "XYZ", "dof": "rz", "extra": "", **fault}))
+    amc = tmp_path / "s_1.amc"
+    amc.write_text(":DEGREES\n1\nroot 0 0 0 0 0 0\na 1 2 3\nb 4\n")
+    err = refused(capsys, ["inspect", amc], asf)
+    assert re.search(message, err), err

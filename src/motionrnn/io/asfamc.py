@@ -44,6 +44,9 @@ def _extrinsic_quat(angles: np.ndarray, order: str, degrees: bool) -> np.ndarray
     return from_euler(angles[..., ::-1], order[::-1], degrees=degrees)
 
 
+_DOFS = {"tx", "ty", "tz", "rx", "ry", "rz", "l"}
+
+
 def read_asf(path: str | Path) -> AsfSkeleton:
     path = Path(path)
     text = read_text(path)
@@ -58,6 +61,17 @@ def read_asf(path: str | Path) -> AsfSkeleton:
     def fail(lineno: int, message: str):
         raise DataFormatError(path, message, lineno)
 
+    def axis_order(lineno: int, order: str) -> str:
+        if sorted(order.upper()) != ["X", "Y", "Z"]:
+            fail(lineno, f"axis order {order!r} is not an order of X, Y and Z")
+        return order.upper()
+
+    def dofs(lineno: int, names: list[str]) -> list[str]:
+        unknown = [d for d in names if d.lower() not in _DOFS]
+        if unknown:
+            fail(lineno, f"unknown degrees of freedom {unknown}; known: {sorted(_DOFS)}")
+        return [d.lower() for d in names]
+
     for lineno, raw in enumerate(lines, start=1):
         fields = raw.split()
         if not fields or fields[0].startswith("#"):
@@ -71,9 +85,9 @@ def read_asf(path: str | Path) -> AsfSkeleton:
                 units[head] = float(fields[1]) if head == "length" else fields[1].lower()
             elif section == ":root":
                 if head == "order":
-                    root["order"] = [f.lower() for f in fields[1:]]
+                    root["order"] = dofs(lineno, fields[1:])
                 elif head == "axis":
-                    root["axis"] = fields[1].upper()
+                    root["axis"] = axis_order(lineno, fields[1])
                 elif head == "orientation":
                     root["orientation"] = np.array([float(v) for v in fields[1:4]])
             elif section == ":bonedata":
@@ -98,14 +112,16 @@ def read_asf(path: str | Path) -> AsfSkeleton:
                         bone["length"] = float(fields[1])
                     elif head == "axis":
                         bone["axis"] = np.array([float(v) for v in fields[1:4]])
-                        bone["axis_order"] = fields[4].upper() if len(fields) > 4 else "XYZ"
+                        bone["axis_order"] = axis_order(lineno, fields[4]) if len(fields) > 4 else "XYZ"
                     elif head == "dof":
-                        bone["dofs"] = [f.lower() for f in fields[1:]]
+                        bone["dofs"] = dofs(lineno, fields[1:])
             elif section == ":hierarchy" and head not in ("begin", "end"):
                 parent = fields[0]
                 for child in fields[1:]:
                     if child not in bones:
                         fail(lineno, f"hierarchy names unknown bone {child!r}")
+                    if any(child in kids for kids in children.values()):  # also what would close a cycle
+                        fail(lineno, f"bone {child!r} has a second parent {parent!r}")
                     children.setdefault(parent, []).append(child)
                 if parent != "root" and parent not in bones:
                     fail(lineno, f"hierarchy names unknown bone {parent!r}")
