@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from motionrnn.data.noise import NoisySet, NoisyView
+from motionrnn.io.views import NoisySet, NoisyView
 from motionrnn.evaluation import smoothing
 from motionrnn.evaluation.statistics import comparison_table, mean_std, paired_bootstrap, paired_comparison
 from motionrnn.geometry.quaternion import from_axis_angle, qmul
