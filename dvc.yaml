@@ -219,7 +219,7 @@ stages:
   # through the `ablation` params only. Jobs and their runs: multirun/noise_cell/, MLflow.
   ablation_noise_cell:
     cmd: >-
-      python -m motionrnn.experiment -m +sweep=noise_cell trainer=${ablation.trainer}
+      python -m motionrnn.experiment -m +sweep=noise_cell trainer=${ablation.trainer} evaluation.classical=false
       hydra/launcher=parallel hydra.launcher.n_jobs=${ablation.n_jobs} hydra.sweep.dir=multirun/noise_cell
       && python -m motionrnn.stages.ablation --sweep noise_cell
     deps:

@@ -186,6 +186,7 @@ evaluation:
     dead_view_fraction: 0.1
     dead_view_mode: noise
     dropped_frame_p: 0.02
+  classical: true
   predictors:
   - predictor
   compare_with:

@@ -75,6 +75,8 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
     taps: [0, -1]
 
 evaluation:
+  classical: true          # the smoother's report includes the classical methods (tuned on validation);
+                           #   sweep jobs that compare learned models only may turn it off
   predictors: [predictor]  # folders under paths.models whose best.ckpt is a measured row of
                            #   reports/prediction, named by its cell (add each to the stage's deps)
   compare_with: [Our model, QuaterNet]  # rows of paths.paper_table3 each measured row counts its

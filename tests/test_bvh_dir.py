@@ -50,7 +50,7 @@ def test_bvh_dir_with_auto_joints_runs_the_smoothing_pipeline_end_to_end(tmp_pat
     finally:
         os.chdir(cwd)
     metrics = json.loads((tmp_path / "reports" / "smoothing" / "metrics.json").read_text())
-    assert {"noisy_a", "view_mean", cfg["model"]["cell"]} <= set(metrics)
+    assert {"noisy_a", "view_mean", cfg["model"]["cell"]} <= set(metrics["methods"])
     assert (tmp_path / "reports" / "smoothing" / "table.md").is_file()
 
     clean = read_bvh(folder / "t0.bvh")

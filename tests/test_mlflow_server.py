@@ -84,4 +84,4 @@ def test_a_smoke_experiment_is_read_back_over_the_rest_api(server, smoke_pipelin
     names = {Path(f["path"]).name for f in listed["files"]}
     assert {"metrics.json", "table.md", "frames.png"} <= names
     summary = json.loads(get(server, "/get-artifact", path="smoothing/metrics.json", run_uuid=run_id))
-    assert summary["lstm"]["l1"] == pytest.approx(metrics["result/l1"])
+    assert summary["methods"]["lstm"]["l1"] == pytest.approx(metrics["result/l1"])

@@ -153,11 +153,18 @@ def test_evaluate_smoother_stage_writes_reports_and_logs_to_the_models_run(smoke
     out = root / "reports" / "smoothing"
     metrics = json.loads((out / "metrics.json").read_text())
     expected = {"noisy_a", "noisy_b", "view_mean", "median_mean", "median_mean_savgol", "hampel_mean_savgol",
-                "norm_gate", "one_euro", "butterworth", "lstm"}
-    assert set(metrics) == expected
-    assert set(metrics["lstm"]) == {"l1", "geodesic_deg", "mpjpe_mm", "accel_error"}
-    assert set(json.loads((out / "metrics_renormalized.json").read_text())) == expected
-    assert set(json.loads((out / "limitation.json").read_text())) == {"view_b_noise", "view_b_missing"}
+                "norm_gate", "norm_gate_savgol", "one_euro", "butterworth", "kalman_rts", "kalman_forward", "lstm"}
+    assert set(metrics["methods"]) == expected
+    assert set(metrics["methods"]["lstm"]) == {"l1", "geodesic_deg", "mpjpe_mm", "accel_error"}
+    realistic = json.loads((out / "metrics_realistic.json").read_text())
+    assert set(realistic["methods"]) == expected
+    # the offline model against the best classical method on each metric, with a bootstrap interval
+    for metric, c in realistic["comparisons"]["lstm"].items():
+        assert c["rival"] == min((m for m in expected if m not in ("lstm", "noisy_a", "noisy_b", "view_mean")),
+                                 key=lambda m: realistic["methods"][m][metric])
+        assert c["low"] <= c["mean_difference"] <= c["high"]
+    assert set(json.loads((out / "limitation.json").read_text())["lstm"]) == {"view_b_noise", "view_b_missing"}
+    assert "Test motions:" in (out / "table.md").read_text()
     for figure in ("per_motion_l1.png", "l1_distribution.png", "frames.png"):
         assert (out / figure).read_bytes()[:4] == b"\x89PNG"
     run_id = json.loads((root / "reports" / "train" / "smoother.json").read_text())["mlflow_run_id"]

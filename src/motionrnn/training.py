@@ -60,7 +60,7 @@ def task_config(cfg: dict, task: str) -> dict:
     else:
         parts["smoother"] = smoother_settings(cfg, task)
         parts["dataset"] = get(cfg, "dataset.name")
-        parts["unit_mm"] = get(cfg, "dataset.unit_mm")
+        parts["unit_mm"] = float(get(cfg, "dataset").get("unit_mm", 1.0))
         parts["noise"] = get(cfg, "noise")
     return parts
 
@@ -104,7 +104,7 @@ def build(cfg: dict, task: str):
     skeleton = None
     if data.mean_offsets is not None:
         skeleton = {"parents": data.parents,
-                    "offsets_m": (np.asarray(data.mean_offsets) * float(get(cfg, "dataset.unit_mm")) / 1000).tolist()}
+                    "offsets_m": (np.asarray(data.mean_offsets) * float(get(cfg, "dataset").get("unit_mm", 1.0)) / 1000).tolist()}
     return data, SmootherTask(data.joints, get(cfg, "model"), smoother, optim, data.joint_names, data.fps, skeleton)
 
 

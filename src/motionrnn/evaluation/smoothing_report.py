@@ -73,6 +73,14 @@ def _comparisons(rows: list[dict], summary: dict, learned: dict, seed: int) -> l
     return out
 
 
+def _by_model(comparisons: list[dict]) -> dict:
+    """{model: {metric: comparison}}: the layout `dvc metrics show` reads."""
+    out: dict = {}
+    for c in comparisons:
+        out.setdefault(c["model"], {})[c["metric"]] = {k: v for k, v in c.items() if k not in ("model", "metric")}
+    return out
+
+
 def comparison_table(comparisons: list[dict]) -> str:
     lines = ["| learned | metric | best classical on it | learned mean | classical mean | mean difference "
              "[95% interval] | relative | interval excludes 0 |", "|---|---|---|---|---|---|---|---|"]
@@ -115,26 +123,28 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
             "interval is a 95% percentile bootstrap of their mean over motions.\n"]
     metrics, csv_rows = {}, []
     first_estimates = None
+    with_classical = bool(get(cfg, "evaluation.classical"))
     for key, (title, test_set, val_set) in forms.items():
-        chosen = choose_parameters(val_set, fps, METRICS, skeletons, unit_mm)
+        chosen = choose_parameters(val_set, fps, METRICS, skeletons, unit_mm) if with_classical else {}
         methods = {name: (lambda a, b, f=f: f(a, b, fps)) for name, f in FIXED.items()}
         per_metric = {}
-        for name, (method, _) in CLASSICAL.items():
+        for name, (method, _) in CLASSICAL.items() if with_classical else ():
             for metric in METRICS:
                 per_metric[(name, metric)] = lambda a, b, m=method, p=chosen[metric][name]: m(a, b, fps, **p)
         for name, (_, smooth) in learned.items():
             methods[name] = smooth
         rows, estimates = evaluate_set(test_set, methods, skeletons, unit_mm, per_metric)
         summary = summarize(rows)
-        comparisons = _comparisons(rows, summary, learned, seed)
+        comparisons = _comparisons(rows, summary, learned, seed) if with_classical else []
         for r in rows:
             csv_rows.append({"noise": key, **r})
         write_text(out / f"metrics_{key}.json" if key != "paper" else out / "metrics.json",
-                   json.dumps({"methods": summary, "comparisons": comparisons}, indent=2) + "\n")
-        text += [f"\n## {title}\n\n", summary_table(summary, list(learned)), "\n", comparison_table(comparisons),
-                 "\nParameters chosen per metric: "
-                 + "; ".join(f"{metric}: " + ", ".join(f"{k} {v}" for k, v in chosen[metric].items()) for metric in METRICS)
-                 + "\n"]
+                   json.dumps({"methods": summary, "comparisons": _by_model(comparisons)}, indent=2) + "\n")
+        text += [f"\n## {title}\n\n", summary_table(summary, list(learned))]
+        if with_classical:
+            text += ["\n", comparison_table(comparisons), "\nParameters chosen per metric: "
+                     + "; ".join(f"{metric}: " + ", ".join(f"{k} {v}" for k, v in chosen[metric].items())
+                                 for metric in METRICS) + "\n"]
         metrics.update(flat_metrics(summary, f"test_{key}" if key != "paper" else "test"))
         if key == "paper":
             first_estimates, paper_rows = estimates, rows
