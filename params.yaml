@@ -1,4 +1,56 @@
 # Generated from conf/ by `make params`; do not edit (tests/test_config.py checks it).
+seed: 0
+paths:
+  raw: data/raw
+  ingested: data/ingested
+  resampled: data/resampled
+  splits: data/splits
+  noisy: data/noisy
+  models: models
+  reports: reports
+resample:
+  fps: 25
+  min_frames: 60
+optim:
+  lr: 0.001
+  lr_decay: 0.999
+  grad_clip: 0.1
+  batch_size: 64
+predictor:
+  observed: 50
+  predicted: 10
+  velocity: true
+  loss_on_observed: false
+  teacher_forcing:
+    start: 1.0
+    decay: 0.995
+smoother:
+  window: 60
+  fusion: gate
+  features: true
+  loss: sign_invariant
+  bidirectional: false
+  use_masks: auto
+  fresh_noise: true
+  training_mix:
+  - weight: 0.5
+  - weight: 0.2
+    renormalize: true
+  - weight: 0.1
+    dead_view_fraction: 1.0
+    dead_view_mode: noise
+  - weight: 0.1
+    dead_view_fraction: 1.0
+    dead_view_mode: missing
+  - weight: 0.1
+    dropped_frame_p: 0.1
+mlflow:
+  tracking_uri: sqlite:///mlflow.db
+  artifact_location: mlartifacts
+  sweep_experiment: ablation
+ablation:
+  trainer: sweep
+  n_jobs: 2
 dataset:
   name: cmu_iclone
   format: bvh
@@ -173,6 +225,13 @@ model:
   hidden_size: 256
   num_layers: 2
 trainer:
+  accelerator: cpu
+  devices: 1
+  strategy: auto
+  num_workers: 0
+  deterministic: true
+  progress_bar: auto
+  progress_every_s: 60
   profile: cpu
   max_steps: 6000
   max_minutes: 60
@@ -180,61 +239,5 @@ trainer:
   val_every_n_epochs: 34
   val_stride: 20
   early_stopping_patience: 30
-  accelerator: cpu
-  devices: 1
-  strategy: auto
   threads: 2
   log_every_n_steps: 10
-  progress_bar: false
-seed: 0
-paths:
-  raw: data/raw
-  ingested: data/ingested
-  resampled: data/resampled
-  splits: data/splits
-  noisy: data/noisy
-  models: models
-  reports: reports
-resample:
-  fps: 25
-  min_frames: 60
-optim:
-  lr: 0.001
-  lr_decay: 0.999
-  grad_clip: 0.1
-  batch_size: 64
-predictor:
-  observed: 50
-  predicted: 10
-  velocity: true
-  loss_on_observed: false
-  teacher_forcing:
-    start: 1.0
-    decay: 0.995
-smoother:
-  window: 60
-  fusion: gate
-  features: true
-  loss: sign_invariant
-  bidirectional: false
-  use_masks: auto
-  fresh_noise: true
-  training_mix:
-  - weight: 0.5
-  - weight: 0.2
-    renormalize: true
-  - weight: 0.1
-    dead_view_fraction: 1.0
-    dead_view_mode: noise
-  - weight: 0.1
-    dead_view_fraction: 1.0
-    dead_view_mode: missing
-  - weight: 0.1
-    dropped_frame_p: 0.1
-mlflow:
-  tracking_uri: sqlite:///mlflow.db
-  artifact_location: mlartifacts
-  sweep_experiment: ablation
-ablation:
-  trainer: sweep
-  n_jobs: 2

@@ -31,6 +31,7 @@ from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
 from motionrnn.io.views import load_noisy_set
 from motionrnn.evaluation.evaluate import load_smoother
+from motionrnn.settings import parse
 from motionrnn.training import train
 
 PAPER = ["smoother.fusion=none", "smoother.features=false", "smoother.loss=l1", "smoother.fresh_noise=false"]
@@ -110,7 +111,7 @@ def main() -> None:
                            f"trainer.threads={args.threads}",
                            f"mlflow.tracking_uri=sqlite:///{tmp}/mlflow.db", f"mlflow.artifact_location={tmp}/artifacts"])
             started = time.perf_counter()
-            report = train(cfg, "smoother", Path(tmp) / "model")
+            report = train(parse(cfg), "smoother", Path(tmp) / "model")
             smooth = load_smoother(Path(tmp) / "model" / "best.ckpt")
             results[name] = {"overrides": overrides, "steps_budget": args.steps, "steps": report["steps"],
                              "wall_s": round(time.perf_counter() - started, 1), "best_val_l1": report["best_val_loss"],

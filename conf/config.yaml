@@ -1,14 +1,14 @@
 # The pipeline's whole configuration. params.yaml is this file composed (`make params`);
 # DVC stages read params.yaml, `dvc exp run -S key=value` recomposes it from here.
 defaults:
+  - _self_                             # first: the groups below override these base values
   - dataset: cmu_iclone                  # the smoother's dataset: override with dataset=<name>
   - dataset@prediction_dataset: h36m     # the predictor's dataset
   - dataset@extra_datasets.cmu_bvh: cmu_bvh        # ingested and summarised as well
   - dataset@extra_datasets.cmu_asfamc: cmu_asfamc
   - noise: paper                         # the smoother's training noise: paper | webcam
   - model: rnn
-  - trainer: cpu                         # training profile: cpu | paper | smoke
-  - _self_
+  - trainer: cpu                         # training profile: cpu | paper | smoke | sweep (conf/trainer/)
 
 seed: 0
 
@@ -29,7 +29,6 @@ optim:
   lr: 0.001
   lr_decay: 0.999      # learning rate factor per epoch (QuaterNet's)
   grad_clip: 0.1       # gradient norm clipping
-  batch_size: 64
 
 predictor:
   observed: 50         # past frames read

@@ -12,9 +12,9 @@ experiment:
 
 hydra:
   run:
-    dir: outputs/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S.%f}-${pid:}  # unique per run, even at once
   sweep:
-    dir: multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
+    dir: multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S.%f}-${pid:}
   callbacks:
     mlflow_parent_run:           # one MLflow parent run per sweep, recording its overrides
       _target_: motionrnn.sweeps.ParentRunCallback

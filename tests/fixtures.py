@@ -71,7 +71,8 @@ def prepare_pipeline(root: Path, rng, chain_motion: Motion, overrides: list[str]
                               split={"by": "fraction", "train": 0.5, "validation": 0.25, "test": 0.25})
     cfg["extra_datasets"] = {}
     cfg["paths"] = {k: str(root / v) for k, v in cfg["paths"].items()}
-    cfg["mlflow"] = {"tracking_uri": f"sqlite:///{root / 'mlflow.db'}", "artifact_location": str(root / "mlartifacts")}
+    cfg["mlflow"] = dict(cfg["mlflow"], tracking_uri=f"sqlite:///{root / 'mlflow.db'}",
+                         artifact_location=str(root / "mlartifacts"))
     (root / "params.yaml").write_text(yaml.safe_dump(cfg))
     cwd = os.getcwd()
     os.chdir(root)

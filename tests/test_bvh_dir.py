@@ -12,6 +12,7 @@ from motionrnn.inference import synthetic_recording
 from motionrnn.io.bvh import read_bvh, write_bvh
 from motionrnn.io.store import load_store
 from motionrnn.motion import Motion, Skeleton
+from motionrnn.settings import parse
 from motionrnn.training import train
 from tests.fixtures import prepare_pipeline
 
@@ -42,7 +43,7 @@ def test_bvh_dir_with_auto_joints_runs_the_smoothing_pipeline_end_to_end(tmp_pat
     assert list(motions[0].skeleton.names) == MOVING and len(motions) == 6
     assert motions[0].metadata["fold_max_offset_error"] < 1e-6  # static joints fold exactly
 
-    train(cfg, "smoother", tmp_path / "models" / "smoother", tmp_path / "reports" / "train" / "smoother.json")
+    train(parse(cfg), "smoother", tmp_path / "models" / "smoother", tmp_path / "reports" / "train" / "smoother.json")
     cwd = os.getcwd()
     os.chdir(tmp_path)
     try:

@@ -11,6 +11,7 @@ import torch
 
 from motionrnn.errors import UserError
 from motionrnn.models.tasks import SmootherTask
+from motionrnn.settings import parse
 from motionrnn.training import train
 
 
@@ -30,7 +31,7 @@ def test_smoke_training_lowers_the_loss_and_is_recorded_in_mlflow(smoke_pipeline
     root, cfg = smoke_pipeline
     cfg = with_trainer(cfg, max_steps=40, val_every_n_epochs=5)
     cfg["optim"]["lr"] = 0.01
-    report = train(cfg, "predictor", root / "models" / "lower", root / "reports" / "lower.json")
+    report = train(parse(cfg), "predictor", root / "models" / "lower", root / "reports" / "lower.json")
     assert report["steps"] == 40 and report["parameters"] > 0
     assert json.loads((root / "reports" / "lower.json").read_text())["steps"] == 40
     client, found = runs(cfg, "predictor")
@@ -46,7 +47,7 @@ def test_smoke_training_lowers_the_loss_and_is_recorded_in_mlflow(smoke_pipeline
 
 def test_smoother_trains_on_fresh_noise_with_the_configured_design(smoke_pipeline):
     root, cfg = smoke_pipeline
-    report = train(cfg, "smoother", root / "models" / "smoother")
+    report = train(parse(cfg), "smoother", root / "models" / "smoother")
     assert report["steps"] == cfg["trainer"]["max_steps"] and report["best_val_loss"] > 0
     task = SmootherTask.load_from_checkpoint(root / "models" / "smoother" / "best.ckpt", map_location="cpu")
     assert task.model.fusion == cfg["smoother"]["fusion"] and task.model.features == cfg["smoother"]["features"]
@@ -57,7 +58,7 @@ def test_checkpoints_record_the_skeleton_and_frame_rate_for_inference(smoke_pipe
     from motionrnn.io.h36m import H36M_SKELETON
 
     for task, expected in (("smoother", ["root", "spine", "head", "arm"]), ("predictor", list(H36M_SKELETON.names))):
-        train(cfg, task, root / "models" / f"named_{task}")
+        train(parse(cfg), task, root / "models" / f"named_{task}")
         hparams = torch.load(root / "models" / f"named_{task}" / "best.ckpt", weights_only=False)["hyper_parameters"]
         assert hparams["fps"] == cfg["resample"]["fps"]
         assert hparams["joint_names"] == expected
@@ -65,14 +66,14 @@ def test_checkpoints_record_the_skeleton_and_frame_rate_for_inference(smoke_pipe
 
 def test_same_config_and_seed_give_identical_weights(smoke_pipeline):
     root, cfg = smoke_pipeline
-    train(cfg, "predictor", root / "models" / "det1")
-    train(cfg, "predictor", root / "models" / "det2")
+    train(parse(cfg), "predictor", root / "models" / "det1")
+    train(parse(cfg), "predictor", root / "models" / "det2")
     w1 = torch.load(root / "models" / "det1" / "last.ckpt", weights_only=False)["state_dict"]
     w2 = torch.load(root / "models" / "det2" / "last.ckpt", weights_only=False)["state_dict"]
     assert all(torch.equal(w1[k], w2[k]) for k in w1)
     other = json.loads(json.dumps(cfg))
     other["seed"] = 1
-    train(other, "predictor", root / "models" / "det3")
+    train(parse(other), "predictor", root / "models" / "det3")
     w3 = torch.load(root / "models" / "det3" / "last.ckpt", weights_only=False)["state_dict"]
     assert not all(torch.equal(w1[k], w3[k]) for k in w1)
 
@@ -91,27 +92,27 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(smoke_pipeline, mon
 
     monkeypatch.setattr(PredictorTask, "training_step", interrupt_at_step_5)
     with pytest.raises(SystemExit):  # Lightning exits after its graceful shutdown
-        train(cfg, "predictor", out)
+        train(parse(cfg), "predictor", out)
     saved_at = torch.load(out / "last.ckpt", weights_only=False)["global_step"]
     assert 0 < saved_at < 5
     monkeypatch.setattr(PredictorTask, "training_step", original)
     started_at = []
     monkeypatch.setattr(PredictorTask, "on_train_start", lambda self: started_at.append(self.global_step))
-    second = train(cfg, "predictor", out)
+    second = train(parse(cfg), "predictor", out)
     assert started_at == [saved_at]
     assert second["steps"] == cfg["trainer"]["max_steps"]
     # Another configuration never resumes from it.
     changed = with_trainer(cfg, max_steps=cfg["trainer"]["max_steps"] + 2)
     started_at.clear()
-    train(changed, "predictor", out)
+    train(parse(changed), "predictor", out)
     assert started_at == [0]
     # Nor does the same configuration after the model code changed.
     import motionrnn.training as training
 
-    train(cfg, "predictor", out)
+    train(parse(cfg), "predictor", out)
     started_at.clear()
     monkeypatch.setattr(training, "_code_digest", lambda: "other code")
-    train(cfg, "predictor", out)
+    train(parse(cfg), "predictor", out)
     assert started_at == [0]
 
 
@@ -121,7 +122,7 @@ def test_nan_loss_stops_with_a_clear_error_and_a_failed_run(smoke_pipeline, monk
 
     monkeypatch.setattr(tasks, "quaternion_l1", lambda p, t: (p - t).abs().sum() * float("nan"))
     with pytest.raises(UserError, match="nan"):
-        train(cfg, "predictor", root / "models" / "nan")
+        train(parse(cfg), "predictor", root / "models" / "nan")
     _, found = runs(cfg, "predictor")
     assert found[0].info.status == "FAILED"
     assert not (root / "models" / "nan" / "best.ckpt").exists()
@@ -147,7 +148,7 @@ def test_evaluate_predictor_stage_writes_the_tables(smoke_pipeline, monkeypatch)
     root, cfg = smoke_pipeline
     from motionrnn.stages import evaluate_predictor
 
-    train(cfg, "predictor", root / "models" / "predictor")
+    train(parse(cfg), "predictor", root / "models" / "predictor")
     monkeypatch.chdir(root)
     evaluate_predictor.main()
     metrics = json.loads((root / "reports/prediction/metrics.json").read_text())
@@ -163,7 +164,7 @@ def test_evaluate_smoother_stage_writes_reports_and_logs_to_the_models_run(smoke
     root, cfg = smoke_pipeline
     from motionrnn.stages import evaluate_smoother
 
-    train(cfg, "smoother", root / "models" / "smoother", root / "reports" / "train" / "smoother.json")
+    train(parse(cfg), "smoother", root / "models" / "smoother", root / "reports" / "train" / "smoother.json")
     monkeypatch.chdir(root)
     evaluate_smoother.main()
     out = root / "reports" / "smoothing"

@@ -28,16 +28,15 @@ def test_smoothing_windows_serve_views_masks_and_truth(rng):
     assert item["view_a"].shape == item["target"].shape == (60, 3, 4) and item["valid_b"].shape == (60,)
     assert torch.allclose(item["target"], torch.as_tensor(clean[0][:60], dtype=torch.float32))
     assert torch.allclose(item["view_a"], torch.as_tensor(data.views[0][0].rotations[:60], dtype=torch.float32))
-    ds.set_epoch(3)  # without a mix: the stored views, every epoch
-    assert torch.equal(ds[0]["view_a"], item["view_a"])
+    assert torch.equal(ds[(3, 0)]["view_a"], item["view_a"])  # without a mix: the stored views, every draw
 
 
-def test_fresh_windows_draw_new_noise_per_window_from_the_mix_and_repeat_per_epoch(rng):
+def test_fresh_windows_draw_new_noise_per_draw_from_the_mix_and_repeat_per_draw(rng):
     clean = [random_quaternions(rng, (80, 3))]
     data = synthesize_set(["a"], clean, NoiseConfig(), seed=0)
     mix = [(1.0, NoiseConfig()), (1.0, NoiseConfig(dead_view_fraction=1.0, dead_view_mode="missing"))]
     ds = SmoothingWindows(data, length=60, mix=mix, seed=0)
-    first = [ds[0] for _ in range(40)]
+    first = [ds[(draw, 0)] for draw in range(40)]
     assert not torch.equal(first[0]["view_a"] + first[0]["view_b"], first[1]["view_a"] + first[1]["view_b"])
     missing = [not (w["valid_a"].all() and w["valid_b"].all()) for w in first]
     assert 5 < sum(missing) < 35  # both noise models of the mix are drawn
@@ -45,9 +44,7 @@ def test_fresh_windows_draw_new_noise_per_window_from_the_mix_and_repeat_per_epo
         for view, valid in (("view_a", "valid_a"), ("view_b", "valid_b")):
             if w[valid].any():
                 assert (w[view] - w["target"])[w[valid]].abs().median() < 0.1
-    ds.set_epoch(0)
-    again = [ds[0] for _ in range(40)]
+    again = [ds[(draw, 0)] for draw in range(40)]
     assert all(torch.equal(x["view_b"], y["view_b"]) for x, y in zip(first, again))
-    ds.set_epoch(1)
-    later = [ds[0] for _ in range(3)]
+    later = [ds[(draw, 0)] for draw in range(40, 43)]
     assert not any(torch.equal(x["view_a"] + x["view_b"], y["view_a"] + y["view_b"]) for x, y in zip(first, later))

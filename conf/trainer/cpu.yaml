@@ -1,6 +1,9 @@
 # @package _global_
 # The default for `dvc repro`: sizes and steps measured to train each model in at most 25 minutes
 # on a 2-core CPU (see reports/benchmarks/ and the README).
+defaults:
+  - base                       # conf/trainer/base.yaml, then this profile's values
+  - _self_
 model:
   hidden_size: 256
 trainer:
@@ -16,4 +19,3 @@ trainer:
   strategy: auto
   threads: 2
   log_every_n_steps: 10
-  progress_bar: false

@@ -1,5 +1,8 @@
 # @package _global_
 # The paper's sizes trained to convergence; meant for a GPU (several: trainer.devices=N trainer.strategy=ddp).
+defaults:
+  - base                       # conf/trainer/base.yaml, then this profile's values
+  - _self_
 model:
   hidden_size: 1000
 trainer:
@@ -14,5 +17,6 @@ trainer:
   devices: 1
   strategy: auto
   threads: 2
+  num_workers: 4               # draw the training noise beside the GPU
+  deterministic: false         # cuDNN's fastest kernels
   log_every_n_steps: 50
-  progress_bar: false

@@ -1,5 +1,8 @@
 # @package _global_
 # Seconds, for tests and pipeline smoke runs.
+defaults:
+  - base                       # conf/trainer/base.yaml, then this profile's values
+  - _self_
 model:
   hidden_size: 16
 trainer:
@@ -15,6 +18,5 @@ trainer:
   strategy: auto
   threads: 1
   log_every_n_steps: 1
-  progress_bar: false
 optim:
   batch_size: 8

@@ -4,6 +4,9 @@
 # reliability inputs) costs about 0.2 s per step at hidden 64 with one thread beside a second job,
 # so 500 steps take under 2 minutes per job and the step budget, not the time cap, ends a job.
 # Small next to `cpu`: compare the jobs of a sweep with each other, not with the paper's numbers.
+defaults:
+  - base                       # conf/trainer/base.yaml, then this profile's values
+  - _self_
 model:
   hidden_size: 64
 trainer:
@@ -19,4 +22,3 @@ trainer:
   strategy: auto
   threads: 1                   # two parallel jobs share the two cores
   log_every_n_steps: 20
-  progress_bar: false

@@ -13,10 +13,13 @@ DEFAULT_PARAMS = Path("params.yaml")
 
 
 def register_resolvers() -> None:
-    """`${mul:a,b}`: the product, so that a sweep can scale several values by one swept factor."""
+    """`${pid:}`: this process's id, so that two runs started in the same instant get their own
+    job folders (conf/experiment.yaml, hydra.run.dir)."""
+    import os
+
     from omegaconf import OmegaConf
 
-    OmegaConf.register_new_resolver("mul", lambda a, b: float(a) * float(b), replace=True)
+    OmegaConf.register_new_resolver("pid", os.getpid, replace=True)
 
 
 def compose(overrides: list[str] | None = None, conf_dir: Path = DEFAULT_CONF_DIR,

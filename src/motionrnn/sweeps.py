@@ -16,8 +16,9 @@ from hydra.experimental.callback import Callback
 from motionrnn.config import get
 from motionrnn.errors import ConfigError, UserError
 from motionrnn.evaluation.ablation import RESULT
-from motionrnn.tracking import PARENT_TAG, SWEEP_TAG, experiment_id, log_results, open_client, with_retries
-from motionrnn.training import TASKS
+from motionrnn.settings import Settings, as_dict, parse
+from motionrnn.tracking import (PARENT_TAG, SWEEP_TAG, close_stale_runs, experiment_id, log_results, open_client,
+                                process_tags, with_retries)
 
 log = logging.getLogger(__name__)
 PARENT_RUN_FILE = "mlflow_parent_run_id"  # in the sweep folder: how jobs, wherever they run, find their parent
@@ -28,28 +29,26 @@ def job_config(cfg: dict, job_dir: Path) -> dict:
     and the splits stay the pipeline's, so every job of a sweep is tested on the same motions."""
     cfg = copy.deepcopy(cfg)
     job_dir = Path(job_dir)
-    cfg["paths"] = dict(cfg["paths"], noisy=str(job_dir / "data" / "noisy"), models=str(job_dir / "models"),
+    cfg["paths"] = dict(get(cfg, "paths"), noisy=str(job_dir / "data" / "noisy"), models=str(job_dir / "models"),
                         reports=str(job_dir / "reports"))
     return cfg
 
 
-def prepare_data(cfg: dict, task: str) -> None:
+def prepare_data(settings: Settings, task: str) -> None:
     """The smoother's noisy views, drawn with the job's noise and seed; the predictor reads the
     pipeline's resampled store and splits as they are."""
     if task != "smoother":
         return
-    from motionrnn.data.noise import NoiseConfig
     from motionrnn.data.noisy_splits import write_noisy_splits
     from motionrnn.io.store import load_store
 
-    name = get(cfg, "dataset.name")
-    noise = NoiseConfig.from_dict(get(cfg, "noise"))  # a nonsense value fails before any work
-    motions, _ = load_store(Path(get(cfg, "paths.resampled")) / f"{name}.npz")
-    split_file = Path(get(cfg, "paths.splits")) / f"{name}.json"
+    name, paths = settings.dataset["name"], settings.paths
+    motions, _ = load_store(Path(paths.resampled) / f"{name}.npz")
+    split_file = Path(paths.splits) / f"{name}.json"
     if not split_file.is_file():
         raise UserError(f"{split_file}: no such split file (run `dvc repro synthesize_noise` first)")
-    write_noisy_splits(motions, json.loads(split_file.read_text()), noise, get(cfg, "seed"),
-                       Path(get(cfg, "paths.noisy")), name)
+    write_noisy_splits(motions, json.loads(split_file.read_text()), settings.noise, settings.seed,
+                       Path(paths.noisy), name)
 
 
 def headline_metrics(task: str, cell: str, metrics: dict[str, float]) -> dict[str, float]:
@@ -68,41 +67,60 @@ def headline_metrics(task: str, cell: str, metrics: dict[str, float]) -> dict[st
     return {f"{RESULT}euler_{ms}ms": float(np.mean(v)) for ms, v in sorted(by_horizon.items(), key=lambda kv: int(kv[0]))}
 
 
-def run_experiment(cfg: dict, job_dir: Path, overrides: list[str], parent_run_id: str | None = None) -> str:
-    """Train, evaluate and log one job of ``cfg['task']`` into ``job_dir``; returns its MLflow run
-    id. The run is created first, so that a job failing at any point is recorded as FAILED (with
-    the error as a tag) before the error propagates."""
+def run_experiment(settings: Settings, job_dir: Path, overrides: list[str], parent_run_id: str | None = None) -> str:
+    """Train, evaluate and log one job of ``settings.task`` into ``job_dir`` (``settings`` made by
+    job_config and parse); returns its MLflow run id. The run is created first, so that a job
+    failing at any point is recorded as FAILED (with the error as a tag) before the error
+    propagates."""
     import torch
 
     from motionrnn.evaluation.evaluate import evaluate_predictor, evaluate_smoother
-    from motionrnn.training import run_tags, train
+    from motionrnn.training import run_name, run_tags, train
 
-    task = get(cfg, "task")
-    cfg = job_config(cfg, job_dir)
-    mlflow_cfg = get(cfg, "mlflow")
+    task = settings.task
+    mlflow_cfg = as_dict(settings.mlflow)
     client = open_client(mlflow_cfg["tracking_uri"])
     exp = experiment_id(client, mlflow_cfg["sweep_experiment"], mlflow_cfg)
-    tags = {**run_tags(cfg, str(task)), SWEEP_TAG: get(cfg, "experiment.name"), "role": "job",
-            "cell": str(get(cfg, "model.cell")), "overrides": " ".join(overrides), "job_dir": str(job_dir)}
+    if parent_run_id is None:  # a sweep's parent has done this for its jobs
+        close_stale_runs(client, exp)
+    tags = {**run_tags(settings, task), SWEEP_TAG: settings.experiment.name, "role": "job",
+            "cell": settings.model.cell, "overrides": " ".join(overrides), "job_dir": str(job_dir)}
     if parent_run_id:
         tags[PARENT_TAG] = parent_run_id
-    run_id = with_retries(lambda: client.create_run(exp, tags=tags, run_name=" ".join(overrides) or str(task))).info.run_id
+    name = " ".join([run_name(settings, task), *overrides])
+    run_id = with_retries(lambda: client.create_run(exp, tags=tags, run_name=name)).info.run_id
     try:
-        if task not in TASKS:
-            raise ConfigError("task", f"must be one of {TASKS}, got {task!r}")
-        torch.set_num_threads(get(cfg, "trainer.threads"))
-        prepare_data(cfg, task)
-        reports = Path(get(cfg, "paths.reports"))
-        train(cfg, task, Path(get(cfg, "paths.models")) / task, reports / "train" / f"{task}.json", run_id=run_id)
-        out, metrics = (evaluate_smoother if task == "smoother" else evaluate_predictor)(cfg)
-        log_results(client, run_id, {**metrics, **headline_metrics(task, get(cfg, "model.cell"), metrics)}, out)
+        torch.set_num_threads(settings.trainer.threads)
+        prepare_data(settings, task)
+        reports = Path(settings.paths.reports)
+        train(settings, task, Path(settings.paths.models) / task, reports / "train" / f"{task}.json", run_id=run_id)
+        out, metrics = (evaluate_smoother if task == "smoother" else evaluate_predictor)(settings.raw)
+        log_results(client, run_id, {**metrics, **headline_metrics(task, settings.model.cell, metrics)}, out)
     except BaseException as exc:
-        error, status = f"{type(exc).__name__}: {exc}"[:5000], "FAILED" if isinstance(exc, Exception) else "KILLED"
-        with_retries(lambda: client.set_tag(run_id, "error", error))
-        with_retries(lambda: client.set_terminated(run_id, status))
+        _terminate(client, run_id, exc)
         raise
     with_retries(lambda: client.set_terminated(run_id, "FINISHED"))
     return run_id
+
+
+def _terminate(client, run_id: str, exc: BaseException) -> None:
+    error, status = f"{type(exc).__name__}: {exc}"[:5000], "FAILED" if isinstance(exc, Exception) else "KILLED"
+    with_retries(lambda: client.set_tag(run_id, "error", error))
+    with_retries(lambda: client.set_terminated(run_id, status))
+
+
+def record_config_error(cfg: dict, overrides: list[str], parent_run_id: str | None, exc: ConfigError) -> None:
+    """A sweep job whose configuration does not parse: a FAILED run under the parent, with the
+    error, so that the sweep's counts and report show it."""
+    mlflow_cfg = get(cfg, "mlflow")
+    client = open_client(get(mlflow_cfg, "tracking_uri"))
+    exp = experiment_id(client, get(mlflow_cfg, "sweep_experiment"), mlflow_cfg)
+    tags = {SWEEP_TAG: str(get(cfg, "experiment.name")), "role": "job", "overrides": " ".join(overrides),
+            **process_tags()}
+    if parent_run_id:
+        tags[PARENT_TAG] = parent_run_id
+    run_id = with_retries(lambda: client.create_run(exp, tags=tags, run_name=" ".join(overrides))).info.run_id
+    _terminate(client, run_id, exc)
 
 
 def sweep_params(hydra_cfg) -> dict[str, str]:
@@ -124,29 +142,35 @@ def _create_parent_run(config) -> str:
     mlflow_cfg, name = OmegaConf.to_container(config.mlflow, resolve=True), str(config.experiment.name)
     client = open_client(mlflow_cfg["tracking_uri"])
     exp = experiment_id(client, mlflow_cfg["sweep_experiment"], mlflow_cfg)
+    close_stale_runs(client, exp)  # parents and jobs of a killed sweep
     params = sweep_params(config.hydra)
-    run = with_retries(lambda: client.create_run(exp, run_name=name, tags={
+    run = with_retries(lambda: client.create_run(exp, run_name=f"sweep-{name}", tags={
         SWEEP_TAG: name, "role": "sweep", "git_commit": git_commit(), "sweep_dir": str(config.hydra.sweep.dir),
-        "overrides": " ".join(str(o) for o in config.hydra.overrides.task)}))
+        "overrides": " ".join(str(o) for o in config.hydra.overrides.task), **process_tags()}))
     with_retries(lambda: client.log_batch(run.info.run_id, params=[Param(k, v[:6000]) for k, v in params.items()]))
     return run.info.run_id
 
 
-def _close_parent_run(config, run_id: str) -> None:
+def _close_parent_run(config, run_id: str) -> bool:
+    """Count the parent's jobs by status on it; the sweep has failed (the parent FAILED) when no
+    job finished, else it is FINISHED, with its failed jobs counted. Returns whether it failed."""
     client = open_client(str(config.mlflow.tracking_uri))
     jobs = with_retries(lambda: client.search_runs([client.get_run(run_id).info.experiment_id],
                                                    filter_string=f"tags.`{PARENT_TAG}` = '{run_id}'", max_results=10000))
     statuses = [j.info.status for j in jobs]
     for status in ("FINISHED", "FAILED"):
         with_retries(lambda: client.set_tag(run_id, f"jobs_{status.lower()}", str(statuses.count(status))))
-    with_retries(lambda: client.set_terminated(run_id, "FINISHED"))
+    failed = "FINISHED" not in statuses
+    with_retries(lambda: client.set_terminated(run_id, "FAILED" if failed else "FINISHED"))
+    return failed
 
 
 class ParentRunCallback(Callback):
     """Hydra callback (conf/experiment.yaml, hydra.callbacks): before a sweep's jobs start, one
     MLflow parent run recording the sweep's parameters and overrides; its id goes into the
     sweep folder for the jobs. Creating it first also creates a new SQLite store before any
-    parallel job touches it. At the end, the parent counts its finished and failed jobs."""
+    parallel job touches it. At the end, the parent counts its finished and failed jobs; a sweep
+    where no job finished fails: its parent run FAILED, exit status 1."""
 
     def __init__(self):
         self.run_id: str | None = None
@@ -159,8 +183,12 @@ class ParentRunCallback(Callback):
         log.info("sweep %s: MLflow parent run %s", config.experiment.name, self.run_id)
 
     def on_multirun_end(self, config, **kwargs) -> None:
-        if self.run_id is not None:
-            _close_parent_run(config, self.run_id)
+        import sys
+
+        if self.run_id is not None and _close_parent_run(config, self.run_id):
+            print(f"error: sweep {config.experiment.name}: no job finished (MLflow parent run {self.run_id} "
+                  "is marked failed; each job's error is a tag on its run)", file=sys.stderr)
+            sys.exit(1)
 
 
 def run_hydra_job(cfg) -> str | None:
@@ -179,9 +207,20 @@ def run_hydra_job(cfg) -> str | None:
         parent_file = Path(hydra_cfg.sweep.dir) / PARENT_RUN_FILE
         parent = parent_file.read_text().strip() if parent_file.is_file() else None
     overrides = [str(o) for o in hydra_cfg.overrides.task]
+    raw = OmegaConf.to_container(cfg, resolve=True)
     try:
-        return run_experiment(OmegaConf.to_container(cfg, resolve=True), Path(hydra_cfg.runtime.output_dir),
-                              overrides, parent)
+        settings = parse(job_config(raw, Path(hydra_cfg.runtime.output_dir)))  # before any work
+        if settings.task is None:
+            raise ConfigError("task", "missing: predictor or smoother")
+    except ConfigError as exc:
+        if sweeping:
+            log.error("job %s (%s) failed, the sweep goes on: %s", hydra_cfg.job.num, " ".join(overrides), exc)
+            record_config_error(raw, overrides, parent, exc)
+            return None
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
+    try:
+        return run_experiment(settings, Path(hydra_cfg.runtime.output_dir), overrides, parent)
     except Exception as exc:
         if sweeping:
             log.error("job %s (%s) failed, the sweep goes on: %s", hydra_cfg.job.num, " ".join(overrides), exc)

@@ -6,6 +6,8 @@ from __future__ import annotations
 import fcntl
 import json
 import logging
+import os
+import socket
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -17,6 +19,10 @@ log = logging.getLogger(__name__)
 T = TypeVar("T")
 SWEEP_TAG = "sweep"          # the sweep's name, on its parent run and on every job run
 PARENT_TAG = "mlflow.parentRunId"  # MLflow's own tag: the UI nests a run under this parent
+# MLflow 3's experiment type: its UI opens an untyped experiment on the GenAI overview, a typed
+# one on the model-training view (runs, metrics, charts).
+KIND_TAG, KIND = "mlflow.experimentKind", "custom_model_development"
+HOST_TAG, PID_TAG = "host", "pid"  # the process behind a run, to tell a killed run from a live one
 
 
 def flat_metrics(results: dict, prefix: str) -> dict[str, float]:
@@ -88,16 +94,53 @@ def artifact_location(mlflow_cfg: dict) -> str | None:
 
 
 def experiment_id(client, name: str, mlflow_cfg: dict) -> str:
-    """The id of MLflow experiment ``name``, created if new (see artifact_location)."""
+    """The id of MLflow experiment ``name``, created if new (see artifact_location) and typed as
+    model training for the UI."""
     from mlflow.exceptions import MlflowException
 
     found = with_retries(lambda: client.get_experiment_by_name(name))
-    if found is not None:
-        return found.experiment_id
+    if found is None:
+        try:
+            return with_retries(lambda: client.create_experiment(name, artifact_location(mlflow_cfg),
+                                                                 tags={KIND_TAG: KIND}))
+        except MlflowException:  # another job created it a moment ago
+            found = client.get_experiment_by_name(name)
+    if KIND_TAG not in found.tags:  # made before experiments were typed
+        with_retries(lambda: client.set_experiment_tag(found.experiment_id, KIND_TAG, KIND))
+    return found.experiment_id
+
+
+def process_tags() -> dict[str, str]:
+    return {HOST_TAG: socket.gethostname(), PID_TAG: str(os.getpid())}
+
+
+def _alive(pid: int) -> bool:
     try:
-        return with_retries(lambda: client.create_experiment(name, artifact_location(mlflow_cfg)))
-    except MlflowException:  # another job created it a moment ago
-        return client.get_experiment_by_name(name).experiment_id
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process
+        return True
+    return True
+
+
+def close_stale_runs(client, experiment: str) -> list[str]:
+    """Mark KILLED the RUNNING runs of ``experiment`` that a process of this host started and that
+    process is gone (killed before it could close them); returns their ids."""
+    host = socket.gethostname()
+    running = with_retries(lambda: client.search_runs(
+        [experiment], filter_string=f"attributes.status = 'RUNNING' and tags.{HOST_TAG} = '{host}'",
+        max_results=10000))
+    closed = []
+    for run in running:
+        pid = run.data.tags.get(PID_TAG, "")
+        if pid.isdigit() and int(pid) != os.getpid() and not _alive(int(pid)):
+            with_retries(lambda: client.set_tag(run.info.run_id, "error", f"process {pid} on {host} ended without closing the run"))
+            with_retries(lambda: client.set_terminated(run.info.run_id, "KILLED"))
+            closed.append(run.info.run_id)
+    if closed:
+        log.warning("closed %d run(s) left RUNNING by killed processes as KILLED: %s", len(closed), ", ".join(closed))
+    return closed
 
 
 def log_results(client, run_id: str, metrics: dict[str, float], artifacts: Path | None = None) -> None:

@@ -13,19 +13,18 @@ import time
 from pathlib import Path
 
 import pytorch_lightning as pl
-from pytorch_lightning.callbacks import EarlyStopping, ModelCheckpoint
+import torch
+from pytorch_lightning.callbacks import Callback, EarlyStopping, ModelCheckpoint
 from pytorch_lightning.loggers import MLFlowLogger
 
-from motionrnn.config import get
+from motionrnn.codedeps import import_closure
 from motionrnn.data.datamodules import PredictionData, SmoothingData
-from motionrnn.data.noise import NoiseConfig, noise_mix
-from motionrnn.errors import ConfigError, UserError
-from motionrnn.models.losses import LOSSES
-from motionrnn.models.smoother import FUSIONS
+from motionrnn.data.noise import noise_mix
+from motionrnn.errors import UserError
 from motionrnn.models.tasks import PredictorTask, SmootherTask
+from motionrnn.settings import Settings, as_dict
 
 log = logging.getLogger(__name__)
-TASKS = ("predictor", "smoother")
 
 
 def flatten(cfg: dict, prefix: str = "") -> dict[str, object]:
@@ -36,57 +35,38 @@ def flatten(cfg: dict, prefix: str = "") -> dict[str, object]:
     return out
 
 
-def task_config(cfg: dict, task: str) -> dict:
+def task_config(settings: Settings, task: str) -> dict:
     """The parts of the configuration that determine a task's trained weights."""
-    if task not in TASKS:
-        raise ConfigError("task", f"must be one of {TASKS}, got {task!r}")
-    parts = {"seed": get(cfg, "seed"), "model": get(cfg, "model"), "optim": get(cfg, "optim"),
-             "trainer": get(cfg, "trainer"), task: get(cfg, task)}
+    parts = {"seed": settings.seed, "model": as_dict(settings.model), "optim": as_dict(settings.optim),
+             "trainer": as_dict(settings.trainer), task: as_dict(getattr(settings, task))}
     if task == "predictor":
-        parts["dataset"] = get(cfg, "prediction_dataset.name")
+        parts["dataset"] = settings.prediction_dataset["name"]
     else:
-        parts["dataset"] = get(cfg, "dataset.name")
-        parts["noise"] = get(cfg, "noise")
+        parts["dataset"] = settings.dataset["name"]
+        parts["noise"] = as_dict(settings.noise)
     return parts
 
 
-def _check(cfg: dict) -> None:
-    model, optim, trainer = get(cfg, "model"), get(cfg, "optim"), get(cfg, "trainer")
-    if model["cell"] not in ("lstm", "gru"):
-        raise ConfigError("model.cell", f"must be 'lstm' or 'gru', got {model['cell']!r}")
-    for key, section in (("model.hidden_size", model["hidden_size"]), ("model.num_layers", model["num_layers"]),
-                         ("optim.batch_size", optim["batch_size"]), ("trainer.max_steps", trainer["max_steps"]),
-                         ("trainer.steps_per_epoch", trainer["steps_per_epoch"])):
-        if not isinstance(section, int) or section < 1:
-            raise ConfigError(key, f"must be a positive integer, got {section!r}")
-    if not optim["lr"] > 0:
-        raise ConfigError("optim.lr", f"must be positive, got {optim['lr']!r}")
-
-
-def build(cfg: dict, task: str):
+def build(settings: Settings, task: str):
     """The (LightningDataModule, LightningModule) pair for a task."""
-    _check(cfg)
-    paths, optim, trainer, seed = get(cfg, "paths"), get(cfg, "optim"), get(cfg, "trainer"), get(cfg, "seed")
+    paths, optim, trainer, seed = settings.paths, settings.optim, settings.trainer, settings.seed
+    model = as_dict(settings.model)
+    loading = {"batch_size": optim.batch_size, "steps_per_epoch": trainer.steps_per_epoch,
+               "val_stride": trainer.val_stride, "seed": seed, "num_workers": trainer.num_workers}
     if task == "predictor":
-        pred = get(cfg, "predictor")
-        name = get(cfg, "prediction_dataset.name")
-        data = PredictionData(Path(paths["resampled"]) / f"{name}.npz", Path(paths["splits"]) / f"{name}.json",
-                              pred["observed"], pred["predicted"], optim["batch_size"], trainer["steps_per_epoch"],
-                              trainer["val_stride"], seed)
+        pred, name = settings.predictor, settings.prediction_dataset["name"]
+        data = PredictionData(Path(paths.resampled) / f"{name}.npz", Path(paths.splits) / f"{name}.json",
+                              pred.observed, pred.predicted, **loading)
         data.setup()
-        return data, PredictorTask(data.joints, get(cfg, "model"), pred, optim, data.joint_names, data.fps)
-    noise = NoiseConfig.from_dict(get(cfg, "noise"))
-    smoother = dict(get(cfg, "smoother"))
-    for key, allowed in (("fusion", FUSIONS), ("loss", tuple(LOSSES)), ("use_masks", (True, False, "auto"))):
-        if smoother[key] not in allowed:
-            raise ConfigError(f"smoother.{key}", f"must be one of {list(allowed)}, got {smoother[key]!r}")
-    mix = noise_mix(get(cfg, "noise"), smoother["training_mix"]) if smoother["fresh_noise"] else None
+        return data, PredictorTask(data.joints, model, as_dict(pred), as_dict(optim), data.joint_names, data.fps)
+    # The tasks keep plain mappings: they are saved in checkpoints, which inference reads back.
+    smoother = as_dict(settings.smoother)
+    mix = noise_mix(settings.raw["noise"], smoother["training_mix"]) if smoother["fresh_noise"] else None
     if smoother["use_masks"] == "auto":
-        smoother["use_masks"] = any(n.masks_frames for _, n in mix) if mix else noise.masks_frames
-    data = SmoothingData(Path(paths["noisy"]), mix, smoother["window"], optim["batch_size"],
-                         trainer["steps_per_epoch"], trainer["val_stride"], seed)
+        smoother["use_masks"] = any(n.masks_frames for _, n in mix) if mix else settings.noise.masks_frames
+    data = SmoothingData(Path(paths.noisy), mix, smoother["window"], **loading)
     data.setup()
-    return data, SmootherTask(data.joints, get(cfg, "model"), smoother, optim, data.joint_names, data.fps)
+    return data, SmootherTask(data.joints, model, smoother, as_dict(optim), data.joint_names, data.fps)
 
 
 def git_commit() -> str:
@@ -96,38 +76,56 @@ def git_commit() -> str:
         return "unknown"
 
 
-# The code that decides what a training run learns (models, geometry, data served to them): a run
-# resumes only if it is unchanged, so that a code change never continues (or keeps) old weights.
-# training.py itself is left out: it wires the config and logs, and changes to its logging must
-# not cost a retraining.
-WEIGHT_CODE = ("models", "geometry", "data/windows.py", "data/datamodules.py", "data/noise.py")
+# The modules that decide what a training run learns (the tasks' models and losses, the data
+# served to them); the fingerprint covers every file they import, so that a code change never
+# continues (or keeps) old weights. training.py itself is left out: it wires the config and
+# logs, and changes to its logging must not cost a retraining.
+WEIGHT_MODULES = ("motionrnn.models.tasks", "motionrnn.data.datamodules")
+# Trainer keys that change how a run goes, not what it learns.
+_NOT_WEIGHTS = ("max_minutes", "threads", "num_workers", "log_every_n_steps", "progress_bar", "progress_every_s")
+
+
+def weight_code() -> list[Path]:
+    return import_closure(*WEIGHT_MODULES)
 
 
 def _code_digest() -> str:
     package = Path(__file__).parent
     digest = hashlib.sha256()
-    for entry in WEIGHT_CODE:
-        path = package / entry
-        for file in sorted(path.rglob("*.py")) if path.is_dir() else [path]:
-            digest.update(file.relative_to(package).as_posix().encode() + b"\0" + file.read_bytes())
+    for file in weight_code():
+        digest.update(file.as_posix().encode() + b"\0" + (package / file).read_bytes())
     return digest.hexdigest()
 
 
-def _fingerprint(cfg: dict, task: str) -> str:
-    parts = task_config(cfg, task)
-    parts["trainer"] = {k: v for k, v in parts["trainer"].items() if k not in ("max_minutes", "threads")}
+def _fingerprint(settings: Settings, task: str) -> str:
+    parts = task_config(settings, task)
+    parts["trainer"] = {k: v for k, v in parts["trainer"].items() if k not in _NOT_WEIGHTS}
     parts["code"] = _code_digest()
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def _loadable(checkpoint: Path) -> bool:
+    try:
+        state = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    except Exception as exc:  # truncated, text, random bytes: whatever torch makes of it
+        log.warning("%s cannot be read (%s: %s)", checkpoint, type(exc).__name__, str(exc)[:200])
+        return False
+    return isinstance(state, dict) and "state_dict" in state and "global_step" in state
+
+
 def _resume_checkpoint(out_dir: Path, fingerprint: str) -> str | None:
-    """last.ckpt of an interrupted run with the same configuration and code, else None (and a
-    clean folder, so that no checkpoint of another configuration survives)."""
+    """The checkpoint an interrupted run with the same configuration and code resumes from:
+    last.ckpt, else (unreadable) best.ckpt, else None: a fresh start in a clean folder, so that no
+    checkpoint of another configuration survives."""
     marker = out_dir / "fingerprint.txt"
-    last = out_dir / "last.ckpt"
-    if marker.is_file() and marker.read_text().strip() == fingerprint and last.is_file():
-        log.info("resuming from %s", last)
-        return str(last)
+    if marker.is_file() and marker.read_text().strip() == fingerprint:
+        for name in ("last.ckpt", "best.ckpt"):
+            if (out_dir / name).is_file():
+                if _loadable(out_dir / name):
+                    log.info("resuming from %s", out_dir / name)
+                    return str(out_dir / name)
+                log.warning("not resuming from %s: %s", out_dir / name,
+                            "trying best.ckpt" if name == "last.ckpt" else "starting afresh")
     if out_dir.exists():
         shutil.rmtree(out_dir)
     out_dir.mkdir(parents=True)
@@ -135,48 +133,96 @@ def _resume_checkpoint(out_dir: Path, fingerprint: str) -> str | None:
     return None
 
 
-def run_tags(cfg: dict, task: str) -> dict[str, str]:
-    """The tags of every training run: commit, task, profile and, under `dvc exp run`, the
-    experiment's name."""
-    tags = {"git_commit": git_commit(), "task": task, "profile": get(cfg, "trainer.profile")}
+def run_name(settings: Settings, task: str) -> str:
+    """What a run is, at a glance in the MLflow UI: task, profile, cell, e.g. smoother-cpu-lstm."""
+    return f"{task}-{settings.trainer.profile}-{settings.model.cell}"
+
+
+def run_tags(settings: Settings, task: str) -> dict[str, str]:
+    """The tags of every training run: commit, task, profile, the process behind it (see
+    tracking.close_stale_runs) and, under `dvc exp run`, the experiment's name."""
+    from motionrnn.tracking import process_tags
+
+    tags = {"git_commit": git_commit(), "task": task, "profile": settings.trainer.profile, **process_tags()}
     if os.environ.get("DVC_EXP_NAME"):
         tags["dvc_experiment"] = os.environ["DVC_EXP_NAME"]
     return tags
 
 
-def train(cfg: dict, task: str, out_dir: Path, report_path: Path | None = None, run_id: str | None = None) -> dict:
+def _duration(seconds: float) -> str:
+    minutes, s = divmod(int(seconds), 60)
+    return f"{minutes // 60}h{minutes % 60:02d}m" if minutes >= 60 else f"{minutes}m{s:02d}s"
+
+
+class Progress(Callback):
+    """Where this attempt started (a resumed run counts only its own steps), and, when
+    ``log_lines``, one line on the log about every ``every_s`` seconds: step, losses, elapsed and
+    estimated time left (for a log file, where a progress bar would be noise)."""
+
+    def __init__(self, max_steps: int, max_minutes: float | None, every_s: float, log_lines: bool):
+        self.max_steps, self.max_s = max_steps, max_minutes * 60 if max_minutes else None
+        self.every_s, self.log_lines = every_s, log_lines
+        self.start_step: int | None = None
+        self._started = self._last = 0.0
+
+    def on_train_start(self, trainer, pl_module):
+        self.start_step = trainer.global_step
+        self._started = self._last = time.perf_counter()
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        now = time.perf_counter()
+        if not self.log_lines or not trainer.is_global_zero or now - self._last < self.every_s:
+            return
+        self._last = now
+        step, elapsed = trainer.global_step, now - self._started
+        left = (self.max_steps - step) * elapsed / max(step - self.start_step, 1)
+        if self.max_s is not None:
+            left = min(left, max(self.max_s - elapsed, 0.0))
+        metrics = {k: float(v) for k, v in trainer.callback_metrics.items() if k in ("train_loss_step", "val_loss")}
+        losses = "  ".join(f"{k.removesuffix('_step')} {v:.5f}" for k, v in sorted(metrics.items()))
+        log.info("step %d/%d  %s  elapsed %s  left ~%s", step, self.max_steps, losses, _duration(elapsed),
+                 _duration(left))
+
+
+def train(settings: Settings, task: str, out_dir: Path, report_path: Path | None = None,
+          run_id: str | None = None) -> dict:
     """Train ``task`` ('predictor' or 'smoother'); returns (and writes) the training report.
     The run is logged to a new MLflow run in the experiment named after the task, or to the
     existing run ``run_id`` (a sweep job's, created with its tags beforehand)."""
-    from motionrnn.tracking import artifact_location, open_client
+    import sys
 
-    trainer_cfg, mlflow_cfg = get(cfg, "trainer"), get(cfg, "mlflow")
-    pl.seed_everything(get(cfg, "seed"), workers=True, verbose=False)
-    data, module = build(cfg, task)
+    from motionrnn.tracking import close_stale_runs, experiment_id, open_client
+
+    trainer_cfg, mlflow_cfg = settings.trainer, as_dict(settings.mlflow)
+    pl.seed_everything(settings.seed, workers=True, verbose=False)
+    data, module = build(settings, task)
     out_dir = Path(out_dir)
-    resume = _resume_checkpoint(out_dir, _fingerprint(cfg, task))
+    resume = _resume_checkpoint(out_dir, _fingerprint(settings, task))
 
-    open_client(mlflow_cfg["tracking_uri"])  # creates a new SQLite store safely before the logger uses it
+    client = open_client(mlflow_cfg["tracking_uri"])  # creates a new SQLite store safely before the logger uses it
+    if run_id is None:
+        close_stale_runs(client, experiment_id(client, task, mlflow_cfg))
     logger = MLFlowLogger(experiment_name=task, tracking_uri=mlflow_cfg["tracking_uri"],
-                          artifact_location=artifact_location(mlflow_cfg),
-                          tags=None if run_id else run_tags(cfg, task), run_id=run_id)
-    logger.log_hyperparams(flatten(task_config(cfg, task)))
+                          artifact_location=None, run_name=None if run_id else run_name(settings, task),
+                          tags=None if run_id else run_tags(settings, task), run_id=run_id)
+    logger.log_hyperparams(flatten(task_config(settings, task)))
     checkpoint = ModelCheckpoint(dirpath=out_dir, filename="best", monitor="val_loss", mode="min",
                                  enable_version_counter=False)
     # The newest state at every validation, whether or not it improved: what a resumed run needs.
     latest = ModelCheckpoint(dirpath=out_dir, filename="last", monitor=None, save_top_k=1,
-                             every_n_epochs=trainer_cfg["val_every_n_epochs"], enable_version_counter=False)
-    stopping = EarlyStopping(monitor="val_loss", mode="min", patience=trainer_cfg["early_stopping_patience"],
+                             every_n_epochs=trainer_cfg.val_every_n_epochs, enable_version_counter=False)
+    stopping = EarlyStopping(monitor="val_loss", mode="min", patience=trainer_cfg.early_stopping_patience,
                              check_on_train_epoch_end=False)
-    max_minutes = trainer_cfg.get("max_minutes")
+    bar = sys.stderr.isatty() if trainer_cfg.progress_bar == "auto" else trainer_cfg.progress_bar
+    progress = Progress(trainer_cfg.max_steps, trainer_cfg.max_minutes, trainer_cfg.progress_every_s, not bar)
     trainer = pl.Trainer(
-        max_steps=trainer_cfg["max_steps"], max_epochs=-1,
-        max_time={"minutes": max_minutes} if max_minutes else None,
-        accelerator=trainer_cfg["accelerator"], devices=trainer_cfg["devices"], strategy=trainer_cfg["strategy"],
-        gradient_clip_val=get(cfg, "optim.grad_clip"), deterministic=True, logger=logger,
-        callbacks=[checkpoint, latest, stopping], check_val_every_n_epoch=trainer_cfg["val_every_n_epochs"],
-        log_every_n_steps=trainer_cfg["log_every_n_steps"], num_sanity_val_steps=0,
-        enable_progress_bar=trainer_cfg["progress_bar"], enable_model_summary=False,
+        max_steps=trainer_cfg.max_steps, max_epochs=-1,
+        max_time={"minutes": trainer_cfg.max_minutes} if trainer_cfg.max_minutes else None,
+        accelerator=trainer_cfg.accelerator, devices=trainer_cfg.devices, strategy=trainer_cfg.strategy,
+        gradient_clip_val=settings.optim.grad_clip, deterministic=trainer_cfg.deterministic, logger=logger,
+        callbacks=[checkpoint, latest, stopping, progress], check_val_every_n_epoch=trainer_cfg.val_every_n_epochs,
+        log_every_n_steps=trainer_cfg.log_every_n_steps, num_sanity_val_steps=0,
+        enable_progress_bar=bar, enable_model_summary=False,
     )
     started = time.perf_counter()
     try:
@@ -187,11 +233,13 @@ def train(cfg: dict, task: str, out_dir: Path, report_path: Path | None = None, 
                         "beyond the last finite one (try a lower optim.lr)") from None
     wall = time.perf_counter() - started
     frames_per_step = data.batch_size * (data.window if task == "smoother" else data.observed + data.predicted)
+    # This attempt's steps only: a resumed run's earlier steps took earlier time.
+    attempt_steps = trainer.global_step - (progress.start_step if progress.start_step is not None else trainer.global_step)
     best = checkpoint.best_model_score
     report = {
-        "task": task, "profile": trainer_cfg["profile"], "steps": int(trainer.global_step),
-        "epochs": int(trainer.current_epoch), "wall_s": round(wall, 1),
-        "frames_per_s": round(trainer.global_step * trainer.world_size * frames_per_step / max(wall, 1e-9), 1),
+        "task": task, "profile": trainer_cfg.profile, "steps": int(trainer.global_step),
+        "attempt_steps": int(attempt_steps), "epochs": int(trainer.current_epoch), "wall_s": round(wall, 1),
+        "frames_per_s": round(attempt_steps * trainer.world_size * frames_per_step / max(wall, 1e-9), 1),
         "best_val_loss": float(best) if best is not None else None,
         "parameters": int(sum(p.numel() for p in module.parameters())),
         "mlflow_run_id": logger.run_id,

@@ -17,37 +17,46 @@ from motionrnn.io.views import load_noisy_set
 
 
 class RandomWindows(Sampler):
-    """``num_samples`` window indices drawn with replacement per epoch, from one seeded generator.
+    """``num_samples`` window draws with replacement per epoch, from one seeded generator, as
+    (draw, window) pairs: ``draw`` numbers the draws of the whole run (epoch by epoch), so that
+    a dataset can seed the window's noise by it, wherever the window is served.
 
     Not a RandomSampler on purpose: Lightning replaces those with a DistributedSampler over the
     whole dataset under DDP, which would change what an epoch is; this one it wraps, and each
-    process takes its share of the same draw."""
+    process takes its share of the same draw (every rank's copy advances alike). DataLoader
+    workers split a rank's share by batches: no draw is served twice, none is left out."""
 
     def __init__(self, size: int, num_samples: int, seed: int):
         self.size, self.num_samples = size, num_samples
         self.generator = torch.Generator().manual_seed(seed)
+        self.epochs = 0
 
     def __len__(self) -> int:
         return self.num_samples
 
     def __iter__(self):
-        return iter(torch.randint(self.size, (self.num_samples,), generator=self.generator).tolist())
+        first = self.epochs * self.num_samples
+        self.epochs += 1
+        windows = torch.randint(self.size, (self.num_samples,), generator=self.generator).tolist()
+        return iter([(first + i, w) for i, w in enumerate(windows)])
 
 
-def _loaders(train, val, batch_size: int, steps_per_epoch: int, seed: int):
+def _loaders(train, val, batch_size: int, steps_per_epoch: int, seed: int, num_workers: int):
     """An epoch is ``steps_per_epoch`` batches of windows drawn at random from every offset of
     every training motion; validation walks its windows in order."""
     if len(train) == 0 or len(val) == 0:
         raise UserError(f"no training or validation windows ({len(train)} and {len(val)}): are the motions long enough?")
     sampler = RandomWindows(len(train), steps_per_epoch * batch_size, seed)
-    return (DataLoader(train, batch_size=batch_size, sampler=sampler, num_workers=0),
-            DataLoader(val, batch_size=batch_size, shuffle=False, num_workers=0))
+    workers = {"num_workers": num_workers, "persistent_workers": num_workers > 0}
+    return (DataLoader(train, batch_size=batch_size, sampler=sampler, **workers),
+            DataLoader(val, batch_size=batch_size, shuffle=False, **workers))
 
 
 class PredictionData(pl.LightningDataModule):
     def __init__(self, store: Path, split_file: Path, observed: int, predicted: int, batch_size: int,
-                 steps_per_epoch: int, val_stride: int, seed: int):
+                 steps_per_epoch: int, val_stride: int, seed: int, num_workers: int = 0):
         super().__init__()
+        self.num_workers = num_workers
         self.store, self.split_file = Path(store), Path(split_file)
         self.observed, self.predicted = observed, predicted
         self.batch_size, self.steps_per_epoch, self.val_stride, self.seed = batch_size, steps_per_epoch, val_stride, seed
@@ -62,7 +71,7 @@ class PredictionData(pl.LightningDataModule):
         self.val = PredictionWindows([by_name[n] for n in splits["validation"]], self.observed, self.predicted,
                                      stride=self.val_stride)
         self._train_loader, self._val_loader = _loaders(self.train, self.val, self.batch_size,
-                                                        self.steps_per_epoch, self.seed)
+                                                        self.steps_per_epoch, self.seed, self.num_workers)
 
     def train_dataloader(self):
         return self._train_loader
@@ -76,8 +85,9 @@ class SmoothingData(pl.LightningDataModule):
     None); validation windows with the stored views of the validation split."""
 
     def __init__(self, noisy_dir: Path, mix: list[tuple[float, NoiseConfig]] | None, window: int, batch_size: int,
-                 steps_per_epoch: int, val_stride: int, seed: int):
+                 steps_per_epoch: int, val_stride: int, seed: int, num_workers: int = 0):
         super().__init__()
+        self.num_workers = num_workers
         self.noisy_dir, self.mix, self.window = Path(noisy_dir), mix, window
         self.batch_size, self.steps_per_epoch, self.val_stride, self.seed = batch_size, steps_per_epoch, val_stride, seed
 
@@ -90,10 +100,7 @@ class SmoothingData(pl.LightningDataModule):
         self.train = SmoothingWindows(train, self.window, mix=self.mix, seed=self.seed)
         self.val = SmoothingWindows(val, self.window, stride=self.val_stride)
         self._train_loader, self._val_loader = _loaders(self.train, self.val, self.batch_size,
-                                                        self.steps_per_epoch, self.seed)
-
-    def set_epoch(self, epoch: int) -> None:
-        self.train.set_epoch(epoch)
+                                                        self.steps_per_epoch, self.seed, self.num_workers)
 
     def train_dataloader(self):
         return self._train_loader

@@ -29,8 +29,8 @@ class PredictionWindows(Dataset):
     def __len__(self) -> int:
         return len(self.index)
 
-    def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
-        motion, start = self.index[i]
+    def __getitem__(self, key: int | tuple[int, int]) -> dict[str, torch.Tensor]:
+        motion, start = self.index[key[1] if isinstance(key, tuple) else key]  # (draw, window) in training
         window = self.motions[motion][start : start + self.observed + self.predicted]
         return {"observed": window[: self.observed], "future": window[self.observed :]}
 
@@ -42,7 +42,9 @@ class SmoothingWindows(Dataset):
     Without ``mix``, the views are the stored ones. With ``mix`` (training), every window gets
     fresh views: a noise model drawn from the mix by weight, then two views of the window's clean
     frames from it (its per-motion bias and scales drawn anew), so that a model sees as many noise
-    draws as windows. The generator is reseeded by ``set_epoch`` from (seed, epoch): a run repeats.
+    draws as windows. Each draw's generator is seeded by (seed, draw): ``key`` is a (draw, window)
+    pair of datamodules.RandomWindows, whose draw numbers are unique over the run's epochs, so that
+    a run repeats and no two DataLoader workers or DDP ranks draw the same noise.
     """
 
     def __init__(self, data: NoisySet, length: int = 60, stride: int = 1,
@@ -58,20 +60,18 @@ class SmoothingWindows(Dataset):
         self.clean = [as_tensor(c) for c in data.clean]
         self.views = [(as_tensor(a.rotations), as_tensor(b.rotations)) for a, b in data.views]
         self.valid = [(torch.as_tensor(a.valid), torch.as_tensor(b.valid)) for a, b in data.views]
-        self.set_epoch(0)
-
-    def set_epoch(self, epoch: int) -> None:
-        self.rng = np.random.default_rng([int(self.seed), int(epoch)])
 
     def __len__(self) -> int:
         return len(self.index)
 
-    def __getitem__(self, i: int) -> dict[str, torch.Tensor]:
+    def __getitem__(self, key: int | tuple[int, int]) -> dict[str, torch.Tensor]:
+        draw, i = key if isinstance(key, tuple) else (key, key)
         motion, start = self.index[i]
         span = slice(start, start + self.length)
         if self.mix:
-            noise = self.mix[self.rng.choice(len(self.mix), p=self.mix_p)][1]
-            a, b = synthesize_pair(self.clean_np[motion][span], noise, self.rng)
+            rng = np.random.default_rng([int(self.seed), int(draw)])
+            noise = self.mix[rng.choice(len(self.mix), p=self.mix_p)][1]
+            a, b = synthesize_pair(self.clean_np[motion][span], noise, rng)
             views = [torch.as_tensor(x, dtype=torch.float32) for x in (a.rotations, b.rotations)]
             valid = [torch.as_tensor(a.valid), torch.as_tensor(b.valid)]
         else:

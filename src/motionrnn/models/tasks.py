@@ -82,11 +82,6 @@ class SmootherTask(_Task):
                               smoother["features"], smoother["bidirectional"], smoother["use_masks"])
         self.train_loss = LOSSES[smoother["loss"]]
 
-    def on_train_epoch_start(self):
-        datamodule = getattr(self.trainer, "datamodule", None)
-        if datamodule is not None:
-            datamodule.set_epoch(self.current_epoch)
-
     def _estimate(self, batch):
         out, _ = self.model(batch["view_a"], batch["view_b"], batch["valid_a"], batch["valid_b"])
         return out

@@ -5,15 +5,17 @@ from __future__ import annotations
 
 import torch
 
-from motionrnn.config import get, load_params
+from motionrnn.config import load_params
 from motionrnn.evaluation.evaluate import evaluate_smoother
+from motionrnn.settings import parse
 from motionrnn.stages import run_stage
 from motionrnn.tracking import log_evaluation
 
 
 def main() -> None:
-    cfg = load_params()
-    torch.set_num_threads(get(cfg, "trainer.threads"))
+    settings = parse(load_params())
+    cfg = settings.raw
+    torch.set_num_threads(settings.trainer.threads)
     out, metrics = evaluate_smoother(cfg)
     log_evaluation(cfg, "smoother", metrics, out)
 

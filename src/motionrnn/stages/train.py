@@ -7,19 +7,20 @@ from pathlib import Path
 
 import torch
 
-from motionrnn.config import get, load_params
+from motionrnn.config import load_params
+from motionrnn.settings import TASKS, parse
 from motionrnn.stages import run_stage
-from motionrnn.training import TASKS, train
+from motionrnn.training import train
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("task", choices=TASKS)
     args = parser.parse_args()
-    cfg = load_params()
-    torch.set_num_threads(get(cfg, "trainer.threads"))
-    train(cfg, args.task, Path(get(cfg, "paths.models")) / args.task,
-          Path(get(cfg, "paths.reports")) / "train" / f"{args.task}.json")
+    settings = parse(load_params())
+    torch.set_num_threads(settings.trainer.threads)
+    train(settings, args.task, Path(settings.paths.models) / args.task,
+          Path(settings.paths.reports) / "train" / f"{args.task}.json")
 
 
 if __name__ == "__main__":
