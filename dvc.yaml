@@ -1,14 +1,28 @@
 # The pipeline. Each stage's code is one module in src/motionrnn/stages/; parameters come from
 # params.yaml, which is conf/ composed (`make params`, or `dvc exp run -S ...`).
+# Code deps: every src file a stage's command imports, transitively (motionrnn.codedeps;
+# tests/test_stage_deps.py fails when a stage's imports outgrow its deps).
 stages:
   ingest:
     cmd: python -m motionrnn.stages.ingest
     deps:
-      - src/motionrnn/stages/ingest.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/ingest.py
-      - src/motionrnn/io
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry/__init__.py
+      - src/motionrnn/geometry/kinematics.py
+      - src/motionrnn/geometry/quaternion.py
+      - src/motionrnn/io/__init__.py
+      - src/motionrnn/io/asfamc.py
+      - src/motionrnn/io/bvh.py
+      - src/motionrnn/io/files.py
+      - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/store.py
       - src/motionrnn/motion.py
-      - src/motionrnn/geometry
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/ingest.py
       - data/raw/h36m
       - data/raw/cmu
     params:
@@ -22,9 +36,24 @@ stages:
   resample:
     cmd: python -m motionrnn.stages.resample
     deps:
-      - src/motionrnn/stages/resample.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/resample.py
       - src/motionrnn/data/summary.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry/__init__.py
+      - src/motionrnn/geometry/kinematics.py
+      - src/motionrnn/geometry/quaternion.py
+      - src/motionrnn/io/__init__.py
+      - src/motionrnn/io/asfamc.py
+      - src/motionrnn/io/bvh.py
+      - src/motionrnn/io/files.py
+      - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/store.py
+      - src/motionrnn/motion.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/resample.py
       - data/ingested
     params:
       - resample
@@ -39,12 +68,24 @@ stages:
   synthesize_noise:
     cmd: python -m motionrnn.stages.synthesize_noise
     deps:
-      - src/motionrnn/stages/synthesize_noise.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/noise.py
-      - src/motionrnn/data/splits.py
       - src/motionrnn/data/noisy_splits.py
-      - src/motionrnn/io/views.py
+      - src/motionrnn/data/splits.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
+      - src/motionrnn/evaluation/metrics.py
       - src/motionrnn/evaluation/noise.py
+      - src/motionrnn/geometry/__init__.py
+      - src/motionrnn/geometry/kinematics.py
+      - src/motionrnn/geometry/quaternion.py
+      - src/motionrnn/io
+      - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/synthesize_noise.py
       - data/resampled
     params:
       - seed
@@ -68,12 +109,23 @@ stages:
   train_predictor:
     cmd: python -m motionrnn.stages.train predictor
     deps:
-      - src/motionrnn/stages/train.py
-      - src/motionrnn/training.py
-      - src/motionrnn/models
-      - src/motionrnn/geometry
-      - src/motionrnn/data/windows.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/train.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
       - data/resampled
       - data/splits
     params:
@@ -93,13 +145,23 @@ stages:
   train_smoother:
     cmd: python -m motionrnn.stages.train smoother
     deps:
-      - src/motionrnn/stages/train.py
-      - src/motionrnn/training.py
-      - src/motionrnn/models
-      - src/motionrnn/geometry
-      - src/motionrnn/data/windows.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/datamodules.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/train.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
       - data/noisy
     params:
       - seed
@@ -119,13 +181,29 @@ stages:
   evaluate_predictor:
     cmd: python -m motionrnn.stages.evaluate_predictor
     deps:
-      - src/motionrnn/stages/evaluate_predictor.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/resample.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
       - src/motionrnn/evaluation/evaluate.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/evaluation/prediction.py
       - src/motionrnn/evaluation/h36m_protocol.py
+      - src/motionrnn/evaluation/metrics.py
+      - src/motionrnn/evaluation/prediction.py
+      - src/motionrnn/evaluation/smoothing.py
       - src/motionrnn/geometry
+      - src/motionrnn/inference.py
+      - src/motionrnn/io
       - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/render.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/evaluate_predictor.py
+      - src/motionrnn/tracking.py
       - data/resampled
       - models/predictor
     params:
@@ -150,17 +228,29 @@ stages:
   evaluate_smoother:
     cmd: python -m motionrnn.stages.evaluate_smoother
     deps:
-      - src/motionrnn/stages/evaluate_smoother.py
-      - src/motionrnn/evaluation/evaluate.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/inference.py
-      - src/motionrnn/render.py
-      - src/motionrnn/evaluation/smoothing.py
-      - src/motionrnn/evaluation/metrics.py
+      - src/motionrnn/__init__.py
       - src/motionrnn/baselines
-      - src/motionrnn/geometry
-      - src/motionrnn/models
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/resample.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
+      - src/motionrnn/evaluation/evaluate.py
+      - src/motionrnn/evaluation/h36m_protocol.py
+      - src/motionrnn/evaluation/metrics.py
+      - src/motionrnn/evaluation/prediction.py
+      - src/motionrnn/evaluation/smoothing.py
+      - src/motionrnn/geometry
+      - src/motionrnn/inference.py
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/render.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/evaluate_smoother.py
+      - src/motionrnn/tracking.py
       - data/resampled
       - data/noisy
       - models/smoother
@@ -200,16 +290,38 @@ stages:
       && python -m motionrnn.stages.ablation --sweep noise_cell
     deps:
       - conf
-      - src/motionrnn/experiment.py
-      - src/motionrnn/sweeps.py
-      - src/motionrnn/stages/ablation.py
-      - src/motionrnn/training.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/models
-      - src/motionrnn/geometry
-      - src/motionrnn/data
-      - src/motionrnn/evaluation
+      - src/motionrnn/__init__.py
       - src/motionrnn/baselines
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noisy_splits.py
+      - src/motionrnn/data/resample.py
+      - src/motionrnn/data/splits.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
+      - src/motionrnn/evaluation/ablation.py
+      - src/motionrnn/evaluation/evaluate.py
+      - src/motionrnn/evaluation/h36m_protocol.py
+      - src/motionrnn/evaluation/metrics.py
+      - src/motionrnn/evaluation/prediction.py
+      - src/motionrnn/evaluation/smoothing.py
+      - src/motionrnn/experiment.py
+      - src/motionrnn/geometry
+      - src/motionrnn/inference.py
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/render.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/ablation.py
+      - src/motionrnn/sweeps.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
       - data/resampled
       - data/splits
     params:

@@ -19,8 +19,6 @@ from typing import Any, Literal, Mapping
 
 from motionrnn.data.noise import NoiseConfig
 from motionrnn.errors import ConfigError
-from motionrnn.models.losses import LOSSES
-from motionrnn.models.smoother import FUSIONS
 
 TASKS = ("predictor", "smoother")
 # The noise scales a sweep's `noise_level` multiplies (conf/sweep/noise_levels.yaml).
@@ -90,9 +88,9 @@ class Predictor:
 @dataclass(frozen=True)
 class Smoother:
     window: int = positive()
-    fusion: str = choice(*FUSIONS)
-    features: bool
-    loss: str = choice(*LOSSES)
+    fusion: Literal["none", "mean", "gate"]  # models.smoother.FUSIONS (kept from importing torch models
+    features: bool                           # into every stage's code deps; tests/test_config.py compares)
+    loss: Literal["l1", "sign_invariant"]    # models.losses.LOSSES
     bidirectional: bool
     use_masks: bool | Literal["auto"]
     fresh_noise: bool
