@@ -83,7 +83,6 @@ stages:
       - src/motionrnn/geometry/quaternion.py
       - src/motionrnn/io
       - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
       - src/motionrnn/stages/__init__.py
       - src/motionrnn/stages/synthesize_noise.py
       - data/resampled

@@ -5,6 +5,7 @@ import json
 import os
 
 import numpy as np
+import pytest
 
 from motionrnn.cli import main
 from motionrnn.geometry.quaternion import from_expmap
@@ -30,6 +31,7 @@ def studio_motion(rng) -> Motion:
     return Motion("studio", skeleton, rotations, np.zeros((120, 3)), 30.0)
 
 
+@pytest.mark.slow
 def test_bvh_dir_with_auto_joints_runs_the_smoothing_pipeline_end_to_end(tmp_path, capsys):
     from motionrnn.stages import evaluate_smoother
 

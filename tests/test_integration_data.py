@@ -22,7 +22,10 @@ def config(name):
 
 @requires_data("cmu", "bvh", "01_01.bvh")
 def test_forward_kinematics_matches_fairmotion():
-    from fairmotion.data import bvh as fairmotion_bvh
+    # Not in the `test` extra: fairmotion 0.0.4 pins an ancient torch; `make setup` installs it
+    # with --no-deps (pip install --no-deps fairmotion==0.0.4).
+    fairmotion_bvh = pytest.importorskip("fairmotion.data.bvh", reason="needs fairmotion: pip install --no-deps "
+                                         "fairmotion==0.0.4 (as `make setup` does)")
 
     path = RAW / "cmu" / "bvh" / "01_01.bvh"
     ours = read_bvh(path)

@@ -15,6 +15,8 @@ import pytest
 
 from tests.test_sweeps import experiment, fixture_overrides
 
+pytestmark = pytest.mark.slow  # every test here trains or starts a server
+
 
 def free_port() -> int:
     with socket.socket() as s:

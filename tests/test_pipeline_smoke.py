@@ -12,7 +12,7 @@ import pytest
 
 from tests.conftest import RAW, ROOT, requires_data
 
-pytestmark = pytest.mark.integration
+pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
 
 @requires_data("h36m")

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import mlflow
+import pytest
 import yaml
 
 from motionrnn.tracking import PARENT_TAG, open_client, sweep_runs
@@ -25,6 +26,7 @@ def experiment(root, *args, timeout=600):
                                                            "OMP_NUM_THREADS": "1"})
 
 
+@pytest.mark.slow
 def test_two_joblib_jobs_on_a_new_sqlite_store_are_both_recorded_under_one_parent(smoke_pipeline):
     root, cfg = smoke_pipeline
     uri = f"sqlite:///{root / 'joblib.db'}"
@@ -48,6 +50,7 @@ def test_two_joblib_jobs_on_a_new_sqlite_store_are_both_recorded_under_one_paren
     assert (root / "multirun" / "par" / "0" / "data" / "noisy" / "test.npz").is_file()
 
 
+@pytest.mark.slow
 def test_a_failing_job_is_recorded_as_failed_and_the_sweep_goes_on_then_the_report(smoke_pipeline):
     root, cfg = smoke_pipeline
     done = experiment(root, "-m", "experiment.name=seeds", f"hydra.sweep.dir={root / 'multirun' / 'seeds'}",
@@ -76,15 +79,14 @@ def test_a_failing_job_is_recorded_as_failed_and_the_sweep_goes_on_then_the_repo
     assert missing.returncode == 2 and "no sweep 'nope'" in missing.stderr and "Traceback" not in missing.stderr
 
 
-def test_a_single_run_with_a_bad_task_is_one_line_exit_2_and_a_failed_run(smoke_pipeline):
+def test_a_single_run_with_a_bad_task_is_one_line_exit_2_before_any_run(smoke_pipeline):
     root, cfg = smoke_pipeline
     done = experiment(root, "task=smoothr", "experiment.name=bad", f"hydra.run.dir={root / 'outputs' / 'bad'}",
                       *fixture_overrides(root, cfg))
     assert done.returncode == 2 and "config key 'task'" in done.stderr and "Traceback" not in done.stderr
     client = mlflow.MlflowClient(tracking_uri=cfg["mlflow"]["tracking_uri"])
     exp = client.get_experiment_by_name("ablation")
-    [run] = client.search_runs([exp.experiment_id], filter_string="tags.sweep = 'bad'")
-    assert run.info.status == "FAILED" and PARENT_TAG not in run.data.tags
+    assert exp is None or not client.search_runs([exp.experiment_id], filter_string="tags.sweep = 'bad'")
 
 
 def _open_and_record(uri, name):

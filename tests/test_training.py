@@ -14,6 +14,8 @@ from motionrnn.models.tasks import SmootherTask
 from motionrnn.settings import parse
 from motionrnn.training import train
 
+pytestmark = pytest.mark.slow  # every test here trains or starts a server
+
 
 def with_trainer(cfg, **changes):
     cfg = json.loads(json.dumps(cfg))

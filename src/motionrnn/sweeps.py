@@ -115,8 +115,9 @@ def record_config_error(cfg: dict, overrides: list[str], parent_run_id: str | No
     mlflow_cfg = get(cfg, "mlflow")
     client = open_client(get(mlflow_cfg, "tracking_uri"))
     exp = experiment_id(client, get(mlflow_cfg, "sweep_experiment"), mlflow_cfg)
+    model = cfg.get("model") if isinstance(cfg.get("model"), dict) else {}
     tags = {SWEEP_TAG: str(get(cfg, "experiment.name")), "role": "job", "overrides": " ".join(overrides),
-            **process_tags()}
+            "task": str(cfg.get("task")), "cell": str(model.get("cell")), **process_tags()}
     if parent_run_id:
         tags[PARENT_TAG] = parent_run_id
     run_id = with_retries(lambda: client.create_run(exp, tags=tags, run_name=" ".join(overrides))).info.run_id

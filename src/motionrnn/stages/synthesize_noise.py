@@ -14,7 +14,6 @@ from motionrnn.data.splits import SPLITS, split_motions
 from motionrnn.evaluation.noise import noise_statistics, plot_noise_example
 from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
-from motionrnn.settings import parse
 from motionrnn.stages import run_stage
 
 log = logging.getLogger("motionrnn.synthesize_noise")
@@ -25,7 +24,7 @@ def write_json(path: Path, data: dict) -> None:
 
 
 def main() -> None:
-    cfg = parse(load_params()).raw  # every key checked before any work
+    cfg = load_params()
     noise = NoiseConfig.from_dict(get(cfg, "noise"))
     seed = get(cfg, "seed")
     resampled, splits_dir = Path(get(cfg, "paths.resampled")), Path(get(cfg, "paths.splits"))
