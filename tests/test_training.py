@@ -134,7 +134,7 @@ def test_ddp_with_two_cpu_processes(smoke_pipeline):
     root, cfg = smoke_pipeline
     import yaml
 
-    ddp = with_trainer(cfg, devices=2, strategy="ddp", max_steps=4)
+    ddp = with_trainer(cfg, devices=2, strategy="ddp", max_steps=4, num_workers=2)  # gloo ranks, 2 loader workers each
     ddp["paths"]["models"] = str(root / "models_ddp")
     ddp["paths"]["reports"] = str(root / "reports_ddp")
     (root / "ddp").mkdir()
