@@ -14,7 +14,7 @@ import difflib
 import math
 import types
 import typing
-from dataclasses import MISSING, dataclass, field, fields, is_dataclass, replace
+from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass, replace
 from typing import Any, Literal, Mapping
 
 from motionrnn.data.noise import NoiseConfig
@@ -253,6 +253,4 @@ def parse(cfg: Mapping) -> Settings:
 
 def as_dict(section) -> dict[str, Any]:
     """A section as the plain mapping that checkpoints and MLflow params store."""
-    from dataclasses import asdict
-
     return asdict(section)
