@@ -1,14 +1,28 @@
 # The pipeline. Each stage's code is one module in src/motionrnn/stages/; parameters come from
 # params.yaml, which is conf/ composed (`make params`, or `dvc exp run -S ...`).
+# Code deps: every src file a stage's command imports, transitively (motionrnn.codedeps;
+# tests/test_stage_deps.py fails when a stage's imports outgrow its deps).
 stages:
   ingest:
     cmd: python -m motionrnn.stages.ingest
     deps:
-      - src/motionrnn/stages/ingest.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/ingest.py
-      - src/motionrnn/io
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry/__init__.py
+      - src/motionrnn/geometry/kinematics.py
+      - src/motionrnn/geometry/quaternion.py
+      - src/motionrnn/io/__init__.py
+      - src/motionrnn/io/asfamc.py
+      - src/motionrnn/io/bvh.py
+      - src/motionrnn/io/files.py
+      - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/store.py
       - src/motionrnn/motion.py
-      - src/motionrnn/geometry
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/ingest.py
       # every configured dataset's folder (from params.yaml), so that a changed folder reruns ingest
       - ${dataset.root}
       - ${prediction_dataset.root}
@@ -26,9 +40,24 @@ stages:
   resample:
     cmd: python -m motionrnn.stages.resample
     deps:
-      - src/motionrnn/stages/resample.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/resample.py
       - src/motionrnn/data/summary.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry/__init__.py
+      - src/motionrnn/geometry/kinematics.py
+      - src/motionrnn/geometry/quaternion.py
+      - src/motionrnn/io/__init__.py
+      - src/motionrnn/io/asfamc.py
+      - src/motionrnn/io/bvh.py
+      - src/motionrnn/io/files.py
+      - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/store.py
+      - src/motionrnn/motion.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/resample.py
       - data/ingested
     params:
       - resample
@@ -43,12 +72,23 @@ stages:
   synthesize_noise:
     cmd: python -m motionrnn.stages.synthesize_noise
     deps:
-      - src/motionrnn/stages/synthesize_noise.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
       - src/motionrnn/data/noise.py
-      - src/motionrnn/data/splits.py
       - src/motionrnn/data/noisy_splits.py
-      - src/motionrnn/io/views.py
+      - src/motionrnn/data/splits.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
+      - src/motionrnn/evaluation/metrics.py
       - src/motionrnn/evaluation/noise.py
+      - src/motionrnn/geometry/__init__.py
+      - src/motionrnn/geometry/kinematics.py
+      - src/motionrnn/geometry/quaternion.py
+      - src/motionrnn/io
+      - src/motionrnn/motion.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/synthesize_noise.py
       - data/resampled
     params:
       - seed
@@ -72,12 +112,26 @@ stages:
   train_predictor:
     cmd: python -m motionrnn.stages.train predictor
     deps:
-      - src/motionrnn/stages/train.py
-      - src/motionrnn/training.py
-      - src/motionrnn/models
-      - src/motionrnn/geometry
-      - src/motionrnn/data/windows.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/train.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
       - data/resampled
       - data/splits
     params:
@@ -96,17 +150,29 @@ stages:
 
   train_smoother:      # the offline model (`motionrnn smooth`)
     cmd: python -m motionrnn.stages.train smoother
-    deps: &smoother_deps
-      - src/motionrnn/stages/train.py
-      - src/motionrnn/training.py
-      - src/motionrnn/models
-      - src/motionrnn/geometry
-      - src/motionrnn/data/windows.py
+    deps:
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
       - src/motionrnn/data/noise.py
-      - src/motionrnn/data/augment.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/train.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
       - data/noisy
-    params: &smoother_params
+    params:
       - seed
       - model
       - trainer
@@ -124,8 +190,37 @@ stages:
 
   train_smoother_online:   # the causal model (`motionrnn smooth --online`)
     cmd: python -m motionrnn.stages.train smoother_online
-    deps: *smoother_deps
-    params: *smoother_params
+    deps:
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/augment.py
+      - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/train.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
+      - data/noisy
+    params:
+      - seed
+      - model
+      - trainer
+      - optim
+      - smoother
+      - noise
+      - dataset.name
+      - dataset.unit_mm
     outs:
       - models/smoother_online:
           persist: true
@@ -136,14 +231,26 @@ stages:
   evaluate_predictor:
     cmd: python -m motionrnn.stages.evaluate_predictor
     deps:
-      - src/motionrnn/stages/evaluate_predictor.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
       - src/motionrnn/evaluation/evaluate_prediction.py
-      - src/motionrnn/tracking.py
+      - src/motionrnn/evaluation/h36m_protocol.py
       - src/motionrnn/evaluation/prediction.py
       - src/motionrnn/evaluation/prediction_report.py
-      - src/motionrnn/evaluation/h36m_protocol.py
       - src/motionrnn/geometry
+      - src/motionrnn/io
       - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/evaluate_predictor.py
+      - src/motionrnn/tracking.py
       - conf/reported/table3.csv
       - data/resampled
       - models/predictor   # one per folder of evaluation.predictors
@@ -171,18 +278,33 @@ stages:
   evaluate_smoother:
     cmd: python -m motionrnn.stages.evaluate_smoother
     deps:
-      - src/motionrnn/stages/evaluate_smoother.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/inference.py
-      - src/motionrnn/render.py
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/augment.py
+      - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/resample.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
+      - src/motionrnn/evaluation/metrics.py
       - src/motionrnn/evaluation/smoothing.py
       - src/motionrnn/evaluation/smoothing_report.py
       - src/motionrnn/evaluation/statistics.py
-      - src/motionrnn/evaluation/metrics.py
-      - src/motionrnn/baselines
       - src/motionrnn/geometry
+      - src/motionrnn/inference.py
+      - src/motionrnn/io
       - src/motionrnn/models
-      - src/motionrnn/data/noise.py
+      - src/motionrnn/motion.py
+      - src/motionrnn/render.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/evaluate_smoother.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
       - data/resampled
       - data/noisy
       - models/smoother
@@ -223,17 +345,43 @@ stages:
       hydra/launcher=parallel hydra.launcher.n_jobs=${ablation.n_jobs} hydra.sweep.dir=multirun/noise_cell
       && python -m motionrnn.stages.ablation --sweep noise_cell
     deps:
-      - conf
-      - src/motionrnn/experiment.py
-      - src/motionrnn/sweeps.py
-      - src/motionrnn/stages/ablation.py
-      - src/motionrnn/training.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/models
-      - src/motionrnn/geometry
-      - src/motionrnn/data
-      - src/motionrnn/evaluation
+      - src/motionrnn/__init__.py
       - src/motionrnn/baselines
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/augment.py
+      - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noisy_splits.py
+      - src/motionrnn/data/resample.py
+      - src/motionrnn/data/splits.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
+      - src/motionrnn/evaluation/ablation.py
+      - src/motionrnn/evaluation/evaluate_prediction.py
+      - src/motionrnn/evaluation/h36m_protocol.py
+      - src/motionrnn/evaluation/metrics.py
+      - src/motionrnn/evaluation/prediction.py
+      - src/motionrnn/evaluation/prediction_report.py
+      - src/motionrnn/evaluation/smoothing.py
+      - src/motionrnn/evaluation/smoothing_report.py
+      - src/motionrnn/evaluation/statistics.py
+      - src/motionrnn/experiment.py
+      - src/motionrnn/geometry
+      - src/motionrnn/inference.py
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/render.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/ablation.py
+      - src/motionrnn/sweeps.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
+      - conf
       - data/resampled
       - data/splits
     params:

@@ -1,4 +1,109 @@
 # Generated from conf/ by `make params`; do not edit (tests/test_config.py checks it).
+seed: 0
+paths:
+  raw: data/raw
+  ingested: data/ingested
+  resampled: data/resampled
+  splits: data/splits
+  noisy: data/noisy
+  models: models
+  reports: reports
+  paper_table3: conf/reported/table3.csv
+resample:
+  fps: 25
+  min_frames: 60
+optim:
+  lr: 0.001
+  lr_decay: 0.999
+  grad_clip: 0.1
+  batch_size: 64
+predictor:
+  observed: 50
+  predicted: 10
+  velocity: true
+  loss_on_observed: false
+  teacher_forcing:
+    start: 1.0
+    decay: 0.995
+smoother:
+  window: 60
+  fusion: gate
+  taps:
+  - -2
+  - -1
+  - 0
+  - 1
+  - 2
+  base: kalman_rts
+  base_params:
+    q: 10.0
+    r: 0.02
+    gate: 5.0
+    norm_tolerance: 0.2
+  features: true
+  loss: sign_invariant
+  position_weight: 1.0
+  acceleration_weight: 1.0
+  bidirectional: true
+  augment:
+    mirror: 0.5
+    speed:
+    - 0.8
+    - 1.25
+    heading: true
+  use_masks: auto
+  fresh_noise: true
+  training_mix:
+  - weight: 0.35
+  - weight: 0.15
+    renormalize: true
+  - weight: 0.3
+    renormalize: true
+    burst_mean_length: 5.0
+    ar_coefficient: 0.8
+    dropped_frame_p: 0.02
+    dead_view_fraction: 0.1
+  - weight: 0.1
+    dead_view_fraction: 1.0
+    dead_view_mode: noise
+  - weight: 0.1
+    dead_view_fraction: 1.0
+    dead_view_mode: missing
+  online:
+    bidirectional: false
+    base: none
+    taps:
+    - 0
+    - -1
+evaluation:
+  classical: true
+  predictors:
+  - predictor
+  compare_with:
+  - Our model
+  - QuaterNet
+  realistic_noise:
+    bias_mean: 0.005
+    bias_std: 0.002
+    imprecision_mean: 0.005
+    imprecision_std: 0.002
+    lost_mean: 1.0
+    lost_std: 0.01
+    p: 0.01
+    lost_granularity: joint
+    renormalize: true
+    burst_mean_length: 5.0
+    ar_coefficient: 0.8
+    dead_view_fraction: 0.1
+    dead_view_mode: noise
+    dropped_frame_p: 0.02
+mlflow:
+  tracking_uri: sqlite:///mlflow.db
+  artifact_location: mlartifacts
+  sweep_experiment: ablation
+ablation:
+  trainer: sweep
+  n_jobs: 2
 dataset:
   name: cmu_iclone
   format: bvh
@@ -170,33 +275,19 @@ noise:
   dead_view_fraction: 0.0
   dead_view_mode: noise
   dropped_frame_p: 0.0
-evaluation:
-  realistic_noise:
-    bias_mean: 0.005
-    bias_std: 0.002
-    imprecision_mean: 0.005
-    imprecision_std: 0.002
-    lost_mean: 1.0
-    lost_std: 0.01
-    p: 0.01
-    lost_granularity: joint
-    renormalize: true
-    burst_mean_length: 5.0
-    ar_coefficient: 0.8
-    dead_view_fraction: 0.1
-    dead_view_mode: noise
-    dropped_frame_p: 0.02
-  classical: true
-  predictors:
-  - predictor
-  compare_with:
-  - Our model
-  - QuaterNet
 model:
   cell: lstm
   hidden_size: 256
   num_layers: 2
 trainer:
+  smoother_max_steps: 2500
+  accelerator: cpu
+  devices: 1
+  strategy: auto
+  num_workers: 0
+  deterministic: true
+  progress_bar: auto
+  progress_every_s: 60
   profile: cpu
   max_steps: 6000
   max_minutes: 60
@@ -204,92 +295,5 @@ trainer:
   val_every_n_epochs: 34
   val_stride: 20
   early_stopping_patience: 30
-  accelerator: cpu
-  devices: 1
-  strategy: auto
   threads: 2
   log_every_n_steps: 10
-  progress_bar: false
-seed: 0
-paths:
-  raw: data/raw
-  ingested: data/ingested
-  resampled: data/resampled
-  splits: data/splits
-  noisy: data/noisy
-  models: models
-  reports: reports
-  paper_table3: conf/reported/table3.csv
-resample:
-  fps: 25
-  min_frames: 60
-optim:
-  lr: 0.001
-  lr_decay: 0.999
-  grad_clip: 0.1
-  batch_size: 64
-predictor:
-  observed: 50
-  predicted: 10
-  velocity: true
-  loss_on_observed: false
-  teacher_forcing:
-    start: 1.0
-    decay: 0.995
-smoother:
-  window: 60
-  fusion: gate
-  taps:
-  - -2
-  - -1
-  - 0
-  - 1
-  - 2
-  base: kalman_rts
-  base_params:
-    q: 10.0
-    r: 0.01
-    gate: 3.0
-    norm_tolerance: 0.2
-  features: true
-  loss: sign_invariant
-  position_weight: 1.0
-  acceleration_weight: 1.0
-  bidirectional: true
-  augment:
-    mirror: 0.5
-    speed:
-    - 0.8
-    - 1.25
-    heading: true
-  use_masks: auto
-  fresh_noise: true
-  training_mix:
-  - weight: 0.35
-  - weight: 0.15
-    renormalize: true
-  - weight: 0.3
-    renormalize: true
-    burst_mean_length: 5.0
-    ar_coefficient: 0.8
-    dropped_frame_p: 0.02
-    dead_view_fraction: 0.1
-  - weight: 0.1
-    dead_view_fraction: 1.0
-    dead_view_mode: noise
-  - weight: 0.1
-    dead_view_fraction: 1.0
-    dead_view_mode: missing
-  online:
-    bidirectional: false
-    base: none
-    taps:
-    - 0
-    - -1
-mlflow:
-  tracking_uri: sqlite:///mlflow.db
-  artifact_location: mlartifacts
-  sweep_experiment: ablation
-ablation:
-  trainer: sweep
-  n_jobs: 2

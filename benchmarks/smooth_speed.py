@@ -21,7 +21,7 @@ import torch
 from motionrnn.config import compose
 from motionrnn.geometry.quaternion import from_expmap
 from motionrnn.inference import Trained, smooth_motions
-from motionrnn.models.tasks import SmootherTask
+from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.motion import Motion, Skeleton
 
 JOINTS, INPUT_FPS, MODEL_FPS = 23, 60.0, 25.0

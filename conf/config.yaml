@@ -1,6 +1,7 @@
 # The pipeline's whole configuration. params.yaml is this file composed (`make params`);
 # DVC stages read params.yaml, `dvc exp run -S key=value` recomposes it from here.
 defaults:
+  - _self_                             # first: the groups below override these base values
   - dataset: cmu_iclone                  # the smoother's dataset: override with dataset=<name>
   - dataset@prediction_dataset: h36m     # the predictor's dataset
   - dataset@extra_datasets.cmu_bvh: cmu_bvh        # ingested and summarised as well
@@ -8,8 +9,7 @@ defaults:
   - noise: paper                         # the smoother's training noise: paper | webcam
   - noise@evaluation.realistic_noise: webcam  # the second noise form every smoothing report shows
   - model: rnn
-  - trainer: cpu                         # training profile: cpu | paper | smoke
-  - _self_
+  - trainer: cpu                         # training profile: cpu | paper | smoke | sweep (conf/trainer/)
 
 seed: 0
 
@@ -31,7 +31,6 @@ optim:
   lr: 0.001
   lr_decay: 0.999      # learning rate factor per epoch (QuaterNet's)
   grad_clip: 0.1       # gradient norm clipping
-  batch_size: 64
 
 predictor:
   observed: 50         # past frames read
@@ -49,7 +48,8 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
                        #   correction | mean: a correction of the views' mean | none: the paper's form
   taps: [-2, -1, 0, 1, 2]  # frame offsets the gate reads (future ones need bidirectional: offline)
   base: kalman_rts     # a classical estimate fed in and gated with the views (offline) | none
-  base_params: {q: 10.0, r: 0.01, gate: 3.0, norm_tolerance: 0.2}  # its settings (baselines/kalman.py)
+  base_params: {q: 10.0, r: 0.02, gate: 5.0, norm_tolerance: 0.2}  # its settings (baselines/kalman.py): those
+                       #   the validation split chose for kalman_rts on MPJPE under the paper's noise
   features: true       # feed reliability cues: each view's norm error and jump, the views' disagreement
   loss: sign_invariant # sign_invariant: q and -q count as the same rotation | l1: the paper's Eq. 1
   position_weight: 1.0     # + root-relative joint positions by forward kinematics (metres, summed over joints)

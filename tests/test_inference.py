@@ -11,7 +11,8 @@ from motionrnn.errors import DataFormatError, UserError
 from motionrnn.geometry.quaternion import from_expmap, qnormalize
 from motionrnn.inference import load_checkpoint, smooth_motions, smooth_views
 from motionrnn.io.bvh import read_bvh, write_bvh
-from motionrnn.models.tasks import PredictorTask, SmootherTask
+from motionrnn.models.smoother_task import SmootherTask
+from motionrnn.models.tasks import PredictorTask
 from motionrnn.motion import Motion, Skeleton
 
 MODEL = {"hidden_size": 16, "num_layers": 2, "cell": "lstm"}

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from motionrnn.errors import ConfigError
+from motionrnn.settings import parse
 from motionrnn.training import train
 from tests.conftest import ROOT
 
@@ -23,10 +24,10 @@ def trained(smoke_pipeline):
     root, cfg = smoke_pipeline
     cfg = json.loads(json.dumps(cfg))
     cfg["paths"]["paper_table3"] = str(COMMITTED_TABLE)
-    train(cfg, "predictor", root / "models" / "predictor")
+    train(parse(cfg), "predictor", root / "models" / "predictor")
     gru = json.loads(json.dumps(cfg))
     gru["model"]["cell"] = "gru"
-    train(gru, "predictor", root / "models" / "predictor_gru")
+    train(parse(gru), "predictor", root / "models" / "predictor_gru")
     return root, cfg
 
 

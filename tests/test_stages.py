@@ -4,6 +4,8 @@ import json
 import subprocess
 import sys
 
+import numpy as np
+
 import yaml
 
 from tests.fixtures import bvh_config, h36m_config, write_bvh_tree, write_h36m_tree
@@ -84,7 +86,9 @@ def test_synthesize_noise_writes_splits_views_and_report(tmp_path, rng, chain_mo
     assert json.loads((tmp_path / "data/splits/h36m.json").read_text())["test"] == ["S5/walking_1"]
     test_set, info = load_noisy_set(tmp_path / "data/noisy/test.npz")
     assert test_set.names == splits["test"]
+    skeleton = {k: info.pop(k) for k in ("parents", "mean_offsets")}  # the training loss's skeleton
     assert info == {"dataset": "toy", "split": "test", "joint_names": ["root", "spine", "head"], "fps": 25.0}
+    assert skeleton["parents"] == [-1, 0, 1] and np.array(skeleton["mean_offsets"]).shape == (3, 3)
     report = json.loads((tmp_path / "reports/data/noise.json").read_text())
     assert report["noise"]["p"] == 0.05 and set(report["train"]) == {"a", "b"}
     assert abs(report["train"]["a"]["lost_rate"] - 0.05) < 0.03

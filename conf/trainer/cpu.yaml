@@ -1,11 +1,15 @@
 # @package _global_
 # The default for `dvc repro`: sizes and steps measured to train each model in at most 25 minutes
 # on a 2-core CPU (see reports/benchmarks/ and the README).
+defaults:
+  - base                       # conf/trainer/base.yaml, then this profile's values
+  - _self_
 model:
   hidden_size: 256
 trainer:
   profile: cpu
   max_steps: 6000
+  smoother_max_steps: 2500     # each of the two smoother models: they start from a classical estimate
   max_minutes: 60              # a hard cap for a loaded machine; the step budget is what normally ends the run
   steps_per_epoch: 3           # about one window per training motion, as QuaterNet's epochs
   val_every_n_epochs: 34       # validate about every 100 steps
@@ -16,4 +20,3 @@ trainer:
   strategy: auto
   threads: 2
   log_every_n_steps: 10
-  progress_bar: false

@@ -45,7 +45,8 @@ class Trained:
 
 def load_checkpoint(path: str | Path, task: str) -> Trained:
     """A trained 'smoother' or 'predictor' from a Lightning checkpoint."""
-    from motionrnn.models.tasks import PredictorTask, SmootherTask
+    from motionrnn.models.smoother_task import SmootherTask
+    from motionrnn.models.tasks import PredictorTask
 
     path = Path(path)
     if not path.is_file():

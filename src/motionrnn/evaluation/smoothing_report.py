@@ -18,7 +18,7 @@ from motionrnn.inference import smooth_views
 from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
 from motionrnn.io.views import load_noisy_set
-from motionrnn.models.tasks import SmootherTask
+from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.tracking import flat_metrics
 from motionrnn.training import SMOOTHERS
 

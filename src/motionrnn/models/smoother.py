@@ -117,14 +117,16 @@ class Smoother(nn.Module):
         self.net = RecurrentEncoderDecoder(inputs, 4 * joints + self.gate_size, hidden_size, num_layers, cell,
                                            bidirectional)
         if fusion != "none":
-            with torch.no_grad():  # start close to the plain mean of the views at this frame
+            with torch.no_grad():  # start close to the plain mean of the views at this frame (or the base)
                 self.net.decoder.weight.mul_(0.1)
                 self.net.decoder.bias.zero_()
                 if fusion == "gate":
                     logits = self.net.decoder.bias.view(-1)[4 * joints :].view(joints, candidates)
                     view_logits = logits[:, : 2 * len(taps)].view(joints, len(taps), 2)
                     view_logits[:, [k for k, d in enumerate(taps) if d != 0]] = -3.0
-                    logits[:, 2 * len(taps) :] = 3.0  # the base
+                    logits[:, 2 * len(taps) :] = 4.0  # the base: about 0.95 of the weight
+                if base != "none":  # no correction yet: the model starts at the classical estimate
+                    self.net.decoder.weight[: 4 * joints].zero_()
 
     def forward(self, view_a: torch.Tensor, view_b: torch.Tensor, valid_a: torch.Tensor, valid_b: torch.Tensor,
                 state=None):
