@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 # Stage commands in dvc.yaml call `python`: make it the project's interpreter.
 export PATH := $(BIN):$(PATH)
 
-.PHONY: setup repro test params bench data-check link-data clean
+.PHONY: setup repro own-data test params bench data-check link-data clean
 
 setup: $(STAMP)
 
@@ -32,6 +32,18 @@ link-data:
 
 repro: setup data-check
 	dvc repro
+
+# Train and evaluate the smoother on your own folder of BVH files, nothing else needed:
+#   make own-data BVH=/path/to/folder [TEST=/path/to/held-out/folder] [PROFILE=smoke|sweep|cpu|paper]
+# (params.yaml is recomposed with setup=own_data; the predictor stages write a note that they were skipped)
+PROFILE ?= cpu
+own-data: setup
+	@test -n "$(BVH)" || { echo "usage: make own-data BVH=/path/to/folder [TEST=/path/to/folder] [PROFILE=cpu]" >&2; exit 2; }
+	@test -d "$(BVH)" || { echo "$(BVH): no such folder" >&2; exit 2; }
+	@test -z "$(TEST)" -o -d "$(TEST)" || { echo "$(TEST): no such folder" >&2; exit 2; }
+	python -m motionrnn.config setup=own_data trainer=$(PROFILE) dataset.root="$$(cd "$(BVH)" && pwd -P)" \
+		$(if $(TEST),+dataset.test_root="$$(cd "$(TEST)" && pwd -P)")
+	dvc repro evaluate_smoother evaluate_predictor
 
 test: setup
 	python -m pytest

@@ -9,12 +9,13 @@ stages:
       - src/motionrnn/io
       - src/motionrnn/motion.py
       - src/motionrnn/geometry
-      # every configured dataset's folder (from params.yaml), so that a changed folder reruns ingest
+      # every configured dataset's folder (from params.yaml), so that a changed folder reruns
+      # ingest: the extra datasets live under paths.raw; the smoother's and the predictor's folders
+      # and dataset.test_root may lie anywhere (a repeated or nested dep is fine for DVC)
+      - ${paths.raw}
       - ${dataset.root}
       - ${prediction_dataset.root}
-      - ${extra_datasets.cmu_bvh.root}
-      - ${extra_datasets.cmu_asfamc.root}
-      - ${extra_datasets.cmu_asfamc.index}
+      - ${paths.test_root}
     params:
       - dataset
       - prediction_dataset
@@ -57,6 +58,7 @@ stages:
       - dataset.split
       - prediction_dataset.name
       - prediction_dataset.split
+      - pipeline.predictor
       - paths.splits
       - paths.noisy
     outs:
@@ -87,6 +89,7 @@ stages:
       - optim
       - predictor
       - prediction_dataset.name
+      - pipeline.predictor
     outs:
       - models/predictor:
           persist: true   # an interrupted run resumes from its last checkpoint
@@ -154,6 +157,7 @@ stages:
       - paths.paper_table3
       - evaluation.predictors
       - evaluation.compare_with
+      - pipeline.predictor
     metrics:
       - reports/prediction/metrics.json:
           cache: false

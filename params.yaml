@@ -219,6 +219,9 @@ paths:
   models: models
   reports: reports
   paper_table3: conf/reported/table3.csv
+  test_root: data/raw/cmu/iclone
+pipeline:
+  predictor: true
 resample:
   fps: 25
   min_frames: 60

@@ -10,6 +10,7 @@ defaults:
   - model: rnn
   - trainer: cpu                         # training profile: cpu | paper | smoke
   - _self_
+  - setup: null                          # a ready-made whole setup over all of the above: own_data
 
 seed: 0
 
@@ -22,6 +23,13 @@ paths:
   models: models
   reports: reports
   paper_table3: conf/reported/table3.csv   # the paper's Table 3 as transcribed, with each row's source
+  # What dvc.yaml's ingest stage depends on for `dataset.test_root` (an optional key: add it with
+  # +dataset.test_root=...): the smoother's folder again when there is none, as DVC cannot depend on null.
+  test_root: ${oc.select:dataset.test_root,${dataset.root}}
+
+pipeline:
+  predictor: true  # false: train_predictor and evaluate_predictor only write a note that they were
+                   # skipped (own data without Human3.6M: setup=own_data)
 
 resample:
   fps: 25          # target frame rate of every motion

@@ -39,7 +39,7 @@ def test_bad_file_fails_or_is_skipped(tmp_path, chain_motion):
 
 
 def test_missing_folder_and_unknown_format(tmp_path):
-    with pytest.raises(UserError, match="does not exist.*ln -s"):
+    with pytest.raises(UserError, match="does not exist.*make link-data"):
         ingest_dataset(bvh_config(tmp_path / "nowhere"))
     with pytest.raises(ConfigError, match="format"):
         ingest_dataset(dict(bvh_config(tmp_path), format="fbx"))

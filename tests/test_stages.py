@@ -19,6 +19,7 @@ def params(tmp_path, resample=None, noise=None, subjects=("S1", "S5")):
         "prediction_dataset": h36m,
         "dataset": toy,
         "extra_datasets": {},
+        "pipeline": {"predictor": True},
         "noise": noise or {"p": 0.01},
         "paths": {"raw": "raw", "ingested": "data/ingested", "resampled": "data/resampled", "splits": "data/splits",
                   "noisy": "data/noisy", "reports": "reports"},

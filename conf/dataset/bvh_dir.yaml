@@ -2,7 +2,7 @@
 # frame rate. Select it with `dataset=bvh_dir dataset.root=/path/to/folder`.
 name: bvh_dir
 format: bvh
-root: ${paths.raw}/bvh_dir
+root: ???            # your folder: required (dataset.root=/path/to/folder)
 pattern: "*.bvh"
 # `auto`: every joint (of all files) that turns more than `static_joint_degrees` (default 1) from
 # its first frame in some motion, and their common ancestor; static joints fold into their

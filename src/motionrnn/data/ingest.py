@@ -28,17 +28,24 @@ class IngestResult:
     motions: list[Motion]
     missing_files: list[str] = field(default_factory=list)
     skipped_files: dict[str, str] = field(default_factory=dict)
+    test_root: str | None = None   # the dataset's test_root, whose motions are test_motions
+    test_motions: list[str] = field(default_factory=list)
 
     def info(self) -> dict:
-        return {"source_motions": len(self.motions), "missing_files": self.missing_files, "skipped_files": self.skipped_files}
+        info = {"source_motions": len(self.motions), "missing_files": self.missing_files, "skipped_files": self.skipped_files}
+        if self.test_root is not None:
+            info.update(test_root=self.test_root, test_motions=self.test_motions)
+        return info
 
 
-def _require_dir(cfg: Mapping, key: str = "root") -> Path:
+def _require_dir(cfg: Mapping, key: str) -> Path:
+    if cfg.get(key) == "???":  # Hydra's mark of a required value nobody set
+        raise ConfigError(f"{cfg['name']}.{key}", "is required: the dataset's folder (e.g. dataset.root=/path/to/folder)")
     root = Path(str(cfg[key]))
     if not root.is_dir():
         raise UserError(
             f"dataset '{cfg['name']}': folder {root} does not exist (config key '{key}'; "
-            "link the raw data with: ln -s \"$(realpath ../shared/datasets)\" data/raw)"
+            "link the raw data with: make link-data DATA=/path/to/datasets)"
         )
     return root
 
@@ -73,8 +80,8 @@ def _describe_cmu(motion: Motion, index: Mapping) -> Motion:
     return motion
 
 
-def _h36m_files(cfg: Mapping) -> tuple[list[tuple[Path, str, str]], list[str]]:
-    root = _require_dir(cfg)
+def _h36m_files(cfg: Mapping, key: str) -> tuple[list[tuple[Path, str, str]], list[str]]:
+    root = _require_dir(cfg, key)
     found, missing = [], []
     for subject in cfg["subjects"]:
         for action in cfg["actions"]:
@@ -88,25 +95,25 @@ def _h36m_files(cfg: Mapping) -> tuple[list[tuple[Path, str, str]], list[str]]:
     return found, missing
 
 
-def _read_h36m(cfg: Mapping) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
-    files, missing = _h36m_files(cfg)
+def _read_h36m(cfg: Mapping, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
+    files, missing = _h36m_files(cfg, key)
     return [(str(p), lambda p=p, s=s, a=a: read_h36m_expmap(p, s, a)) for p, s, a in files], missing
 
 
-def _glob(cfg: Mapping) -> list[Path]:
-    root = _require_dir(cfg)
+def _glob(cfg: Mapping, key: str) -> list[Path]:
+    root = _require_dir(cfg, key)
     files = sorted(root.glob(str(cfg["pattern"])))
     if not files:
         raise UserError(f"dataset '{cfg['name']}': no files match {cfg['pattern']!r} in {root}")
     return files
 
 
-def _read_bvh(cfg: Mapping) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
+def _read_bvh(cfg: Mapping, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
     index = _cmu_index(cfg)
-    return [(str(p), lambda p=p: _describe_cmu(read_bvh(p), index)) for p in _glob(cfg)], []
+    return [(str(p), lambda p=p: _describe_cmu(read_bvh(p), index)) for p in _glob(cfg, key)], []
 
 
-def _read_asfamc(cfg: Mapping) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
+def _read_asfamc(cfg: Mapping, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
     index = _cmu_index(cfg)
     skeletons: dict[Path, Any] = {}
 
@@ -120,7 +127,7 @@ def _read_asfamc(cfg: Mapping) -> tuple[list[tuple[str, Callable[[], Motion]]], 
         fps = float(row["framerate"]) if row and row.get("framerate") else float(cfg["fps"])
         return _describe_cmu(read_amc(amc, skeletons[asf_path], fps), index)
 
-    return [(str(p), lambda p=p: load(p)) for p in _glob(cfg)], []
+    return [(str(p), lambda p=p: load(p)) for p in _glob(cfg, key)], []
 
 
 READERS = {"h36m_expmap": _read_h36m, "bvh": _read_bvh, "asfamc": _read_asfamc}
@@ -132,6 +139,9 @@ def ingest_dataset(cfg: Mapping) -> IngestResult:
     ``joints`` is ``all``, a list of names, or ``auto``: every joint of all files that moves in
     some motion, and their common ancestor (motion.varying_joints, threshold ``static_joint_degrees``).
 
+    An optional ``test_root`` is a second folder read like ``root`` (same format, pattern and
+    joints): its motions are the test split (``test_motions``). Motion names are unique over both.
+
     A file that cannot be read stops the ingestion with its error unless ``on_bad_file: skip``,
     in which case it is listed in ``skipped_files``.
     """
@@ -141,23 +151,37 @@ def ingest_dataset(cfg: Mapping) -> IngestResult:
     on_bad = cfg.get("on_bad_file", "fail")
     if on_bad not in ("fail", "skip"):
         raise ConfigError(f"{cfg['name']}.on_bad_file", f"must be 'fail' or 'skip', got {on_bad!r}")
-    loaders, missing = READERS[fmt](cfg)
+    keys = ["root"] + (["test_root"] if cfg.get("test_root") is not None else [])
     joints = cfg.get("joints", "all")
-    result = IngestResult([], missing_files=missing)
-    for path, load in loaders:
-        try:
-            motion = load()
-        except UserError as exc:
-            if on_bad == "fail":
-                raise
-            log.warning("skipping %s", exc)
-            result.skipped_files[path] = str(exc)
-            continue
-        if joints not in ("all", "auto"):
-            motion = _select(cfg, motion, list(joints), path)
-        result.motions.append(motion)
+    result = IngestResult([], test_root=str(cfg["test_root"]) if "test_root" in keys else None)
+    source_of: dict[str, str] = {}
+    for key in keys:
+        loaders, missing = READERS[fmt](cfg, key)
+        result.missing_files += missing
+        for path, load in loaders:
+            try:
+                motion = load()
+            except UserError as exc:
+                if on_bad == "fail":
+                    raise
+                log.warning("skipping %s", exc)
+                result.skipped_files[path] = str(exc)
+                continue
+            if motion.name in source_of:  # splits, stores and reports know a motion by its name
+                raise UserError(f"dataset '{cfg['name']}': {path} and {source_of[motion.name]} are both motion "
+                                f"{motion.name!r}; rename one (names must be unique over root and test_root)")
+            source_of[motion.name] = path
+            if joints not in ("all", "auto"):
+                motion = _select(cfg, motion, list(joints), path)
+            result.motions.append(motion)
+            if key == "test_root":
+                result.test_motions.append(motion.name)
     if not result.motions:
         raise UserError(f"dataset '{cfg['name']}': no motion could be read")
+    if result.test_root is not None and not result.test_motions:
+        raise UserError(f"dataset '{cfg['name']}': no motion of test_root {result.test_root} could be read")
+    if result.test_root is not None and len(result.test_motions) == len(result.motions):
+        raise UserError(f"dataset '{cfg['name']}': no motion of root {cfg['root']} could be read, only test_root's")
     if joints == "auto":
         threshold = float(cfg.get("static_joint_degrees", STATIC_JOINT_DEGREES))
         chosen = varying_joints(result.motions, threshold)
@@ -166,6 +190,7 @@ def ingest_dataset(cfg: Mapping) -> IngestResult:
         result.motions = [_select(cfg, m, chosen, m.metadata.get("source", m.name)) for m in result.motions]
     _check_one_topology(cfg, result.motions)
     result.motions = [canonicalize(m) for m in result.motions]
+    result.test_motions.sort()
     return result
 
 

@@ -12,12 +12,17 @@ from motionrnn.motion import Motion
 SPLITS = ("train", "validation", "test")
 
 
-def split_motions(motions: list[Motion], cfg: Mapping, seed: int, key: str = "dataset.split") -> dict[str, list[str]]:
+def split_motions(motions: list[Motion], cfg: Mapping, seed: int, key: str = "dataset.split",
+                  test: list[str] | None = None) -> dict[str, list[str]]:
     """Motion names per split.
 
     ``by: fraction`` shuffles the names (sorted first, so input order does not matter) with
     ``seed`` and cuts them by the ``train``/``validation``/``test`` fractions; ``by: subject``
     puts the ``test`` and ``validation`` subjects' motions there and the rest in train.
+    ``test``, when given (the motions of a dataset's ``test_root``), is the test split as it is;
+    the other motions are split into train and validation alone: by the ``train`` and
+    ``validation`` fractions scaled to add up to 1, or by the ``validation`` subjects (the
+    config's ``test`` fraction or subjects are then unused).
     Every split must be non-empty. A ``seed`` in ``cfg`` replaces the pipeline's seed for the
     shuffle, so that the split can stay fixed while the noise and training seed change.
     """
@@ -25,32 +30,39 @@ def split_motions(motions: list[Motion], cfg: Mapping, seed: int, key: str = "da
     seed = cfg.get("seed", seed)
     if isinstance(seed, bool) or not isinstance(seed, int):
         raise ConfigError(f"{key}.seed", f"must be an integer, got {seed!r}")
-    names = sorted(m.name for m in motions)
+    held_out = set(test or ())
+    names = sorted(m.name for m in motions if m.name not in held_out)
     if by == "fraction":
-        fractions = {s: cfg.get(s) for s in SPLITS}
+        used = SPLITS if test is None else ("train", "validation")
+        fractions = {s: cfg.get(s) for s in used}
         for split, value in fractions.items():
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0 < value < 1:
                 raise ConfigError(f"{key}.{split}", f"a split fraction must lie in (0, 1), got {value!r}")
-        if abs(sum(fractions.values()) - 1.0) > 1e-6:
-            raise ConfigError(key, f"the fractions must add up to 1, got {sum(fractions.values()):g}")
+        total = sum(fractions.values())
+        if test is None and abs(total - 1.0) > 1e-6:
+            raise ConfigError(key, f"the fractions must add up to 1, got {total:g}")
         order = np.random.default_rng(seed).permutation(len(names))
-        n_val = int(round(fractions["validation"] * len(names)))
-        n_test = int(round(fractions["test"] * len(names)))
+        n_val = int(round(fractions["validation"] / total * len(names)))
+        n_test = 0 if test is not None else int(round(fractions["test"] * len(names)))
         cut = {"validation": order[:n_val], "test": order[n_val : n_val + n_test], "train": order[n_val + n_test :]}
         result = {s: sorted(names[i] for i in cut[s]) for s in SPLITS}
     elif by == "subject":
         subject_of = {m.name: m.subject for m in motions}
-        test, val = [str(s) for s in cfg.get("test", [])], [str(s) for s in cfg.get("validation", [])]
-        if set(test) & set(val):
-            raise ConfigError(key, f"subjects {sorted(set(test) & set(val))} are in both test and validation")
+        test_subjects = [] if test is not None else [str(s) for s in cfg.get("test", [])]
+        val = [str(s) for s in cfg.get("validation", [])]
+        if set(test_subjects) & set(val):
+            raise ConfigError(key, f"subjects {sorted(set(test_subjects) & set(val))} are in both test and validation")
         result = {
-            "test": [n for n in names if subject_of[n] in test],
+            "test": [n for n in names if subject_of[n] in test_subjects],
             "validation": [n for n in names if subject_of[n] in val],
-            "train": [n for n in names if subject_of[n] not in test and subject_of[n] not in val],
+            "train": [n for n in names if subject_of[n] not in test_subjects and subject_of[n] not in val],
         }
     else:
         raise ConfigError(f"{key}.by", f"must be 'fraction' or 'subject', got {by!r}")
+    if test is not None:
+        result["test"] = sorted(m.name for m in motions if m.name in held_out)
     for split in SPLITS:
         if not result[split]:
-            raise ConfigError(key, f"leaves the {split} split empty ({len(names)} motions)")
+            raise ConfigError(key, f"leaves the {split} split empty ({len(names)} motions"
+                              + (f" besides {len(held_out)} of test_root)" if test is not None else ")"))
     return result

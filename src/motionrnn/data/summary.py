@@ -22,4 +22,7 @@ def dataset_summary(motions: list[Motion], info: dict, dropped_short: list[Motio
         "dropped_short_frames": {m.name: m.num_frames for m in dropped_short},
         "missing_files": info.get("missing_files", []),
         "skipped_files": info.get("skipped_files", {}),
+        # the motions of dataset.test_root that survived: the whole test split
+        **({"test_root": info["test_root"], "test_motions": [m.name for m in motions if m.name in set(info["test_motions"])]}
+           if "test_root" in info else {}),
     }

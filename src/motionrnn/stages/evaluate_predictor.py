@@ -1,19 +1,47 @@
 """DVC stage `evaluate_predictor`: the test subject's errors by the Martinez et al. protocol for
 the zero-velocity baseline and every trained predictor evaluation.predictors names, beside the
-paper's published rows, as tables, metrics and a figure."""
+paper's published rows, as tables, metrics and a figure; with `pipeline.predictor: false`, a note
+in each of those files that the predictor was skipped."""
 
 from __future__ import annotations
+
+import json
+from pathlib import Path
 
 import torch
 
 from motionrnn.config import get, load_params
 from motionrnn.evaluation.evaluate_prediction import evaluate_predictor
+from motionrnn.io.files import atomic_output, write_text
 from motionrnn.stages import run_stage
+from motionrnn.stages.train import SKIPPED
 from motionrnn.tracking import log_evaluation
+
+
+def write_skipped(out: Path) -> None:
+    """Every output DVC expects, each saying that there was nothing to evaluate."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    note = f"Predictor skipped: {SKIPPED} (setup=own_data); nothing was evaluated.\n"
+    for name in ("table.md", "all_actions.md"):
+        write_text(out / name, "# Motion prediction\n\n" + note)
+    write_text(out / "table.csv", "# " + note)
+    write_text(out / "metrics.json", json.dumps({"skipped": SKIPPED}, indent=2) + "\n")
+    fig = plt.figure(figsize=(4, 1))
+    fig.text(0.5, 0.5, "predictor skipped", ha="center", va="center")
+    with atomic_output(out / "error_vs_horizon.png") as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
 
 
 def main() -> None:
     cfg = load_params()
+    if not get(cfg, "pipeline.predictor"):
+        write_skipped(Path(get(cfg, "paths.reports")) / "prediction")
+        return
     torch.set_num_threads(get(cfg, "trainer.threads"))
     out, metrics = evaluate_predictor(cfg)
     log_evaluation(cfg, "predictor", metrics, out)

@@ -1,5 +1,6 @@
-"""DVC stage `synthesize_noise`: split both datasets, and write two noisy views of every motion
-of the smoother's dataset, per split, with a report of the noise actually drawn."""
+"""DVC stage `synthesize_noise`: split both datasets (the smoother's alone when the predictor is
+skipped), and write two noisy views of every motion of the smoother's dataset, per split, with a
+report of the noise actually drawn."""
 
 from __future__ import annotations
 
@@ -28,12 +29,15 @@ def main() -> None:
     noise = NoiseConfig.from_dict(get(cfg, "noise"))
     seed = get(cfg, "seed")
     resampled, splits_dir = Path(get(cfg, "paths.resampled")), Path(get(cfg, "paths.splits"))
-    roles = {"prediction_dataset": get(cfg, "prediction_dataset"), "dataset": get(cfg, "dataset")}
+    # The predictor's dataset is split only when the predictor stages run (pipeline.predictor).
+    roles = {"prediction_dataset": get(cfg, "prediction_dataset")} if get(cfg, "pipeline.predictor") else {}
+    roles["dataset"] = get(cfg, "dataset")
     loaded, splits = {}, {}
     for role, ds in roles.items():  # every split is checked before any noise is drawn
-        motions, _ = load_store(resampled / f"{ds['name']}.npz")
+        motions, info = load_store(resampled / f"{ds['name']}.npz")
         loaded[role] = motions
-        splits[role] = split_motions(motions, get(cfg, f"{role}.split"), seed, key=f"{role}.split")
+        splits[role] = split_motions(motions, get(cfg, f"{role}.split"), seed, key=f"{role}.split",
+                                     test=info.get("test_motions"))
     for role, ds in roles.items():
         write_json(splits_dir / f"{ds['name']}.json", splits[role])
         log.info("%s: %s", ds["name"], ", ".join(f"{len(splits[role][s])} {s}" for s in SPLITS))
