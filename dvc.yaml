@@ -151,9 +151,7 @@ stages:
       - data/resampled
       - models/predictor   # one per folder of evaluation.predictors
     params:
-      - prediction_dataset.name
-      - prediction_dataset.actions
-      - prediction_dataset.split
+      - prediction_dataset   # whole: its actions exist only for Human3.6M
       - paths.paper_table3
       - evaluation.predictors
       - evaluation.compare_with
