@@ -40,7 +40,7 @@ class IngestResult:
 
 def _require_dir(cfg: Mapping, key: str) -> Path:
     if cfg.get(key) == "???":  # Hydra's mark of a required value nobody set
-        raise ConfigError(f"{cfg['name']}.{key}", "is required: the dataset's folder (e.g. dataset.root=/path/to/folder)")
+        raise ConfigError(f"{cfg['name']}.{key}", "must be set to the dataset's folder (e.g. dataset.root=/path/to/folder)")
     root = Path(str(cfg[key]))
     if not root.is_dir():
         raise UserError(
