@@ -14,8 +14,9 @@ from motionrnn.config import get, load_params
 from motionrnn.evaluation.evaluate_prediction import evaluate_predictor
 from motionrnn.io.files import atomic_output, write_text
 from motionrnn.stages import run_stage
-from motionrnn.stages.train import SKIPPED
 from motionrnn.tracking import log_evaluation
+
+SKIPPED = "pipeline.predictor is false"  # as train_predictor's report says (stages/train.py)
 
 
 def write_skipped(out: Path) -> None:
