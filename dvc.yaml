@@ -23,12 +23,13 @@ stages:
       - src/motionrnn/motion.py
       - src/motionrnn/stages/__init__.py
       - src/motionrnn/stages/ingest.py
-      # every configured dataset's folder (from params.yaml), so that a changed folder reruns ingest
+      # every configured dataset's folder (from params.yaml), so that a changed folder reruns
+      # ingest: the extra datasets live under paths.raw; the smoother's and the predictor's folders
+      # and dataset.test_root may lie anywhere (a repeated or nested dep is fine for DVC)
+      - ${paths.raw}
       - ${dataset.root}
       - ${prediction_dataset.root}
-      - ${extra_datasets.cmu_bvh.root}
-      - ${extra_datasets.cmu_asfamc.root}
-      - ${extra_datasets.cmu_asfamc.index}
+      - ${paths.test_root}
     params:
       - dataset
       - prediction_dataset
@@ -97,6 +98,7 @@ stages:
       - dataset.split
       - prediction_dataset.name
       - prediction_dataset.split
+      - pipeline.predictor
       - paths.splits
       - paths.noisy
     outs:
@@ -141,6 +143,7 @@ stages:
       - optim
       - predictor
       - prediction_dataset.name
+      - pipeline.predictor
     outs:
       - models/predictor:
           persist: true   # an interrupted run resumes from its last checkpoint
@@ -232,8 +235,6 @@ stages:
     cmd: python -m motionrnn.stages.evaluate_predictor
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/baselines/__init__.py
-      - src/motionrnn/baselines/kalman.py
       - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/noise.py
@@ -245,7 +246,11 @@ stages:
       - src/motionrnn/evaluation/prediction_report.py
       - src/motionrnn/geometry
       - src/motionrnn/io
-      - src/motionrnn/models
+      - src/motionrnn/models/__init__.py
+      - src/motionrnn/models/losses.py
+      - src/motionrnn/models/network.py
+      - src/motionrnn/models/predictor.py
+      - src/motionrnn/models/tasks.py
       - src/motionrnn/motion.py
       - src/motionrnn/settings.py
       - src/motionrnn/stages/__init__.py
@@ -255,12 +260,11 @@ stages:
       - data/resampled
       - models/predictor   # one per folder of evaluation.predictors
     params:
-      - prediction_dataset.name
-      - prediction_dataset.actions
-      - prediction_dataset.split
+      - prediction_dataset   # whole: its actions exist only for Human3.6M
       - paths.paper_table3
       - evaluation.predictors
       - evaluation.compare_with
+      - pipeline.predictor
     metrics:
       - reports/prediction/metrics.json:
           cache: false

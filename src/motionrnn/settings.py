@@ -118,6 +118,11 @@ class Smoother:
 
 
 @dataclass(frozen=True)
+class Pipeline:
+    predictor: bool  # false: the predictor's stages write "skipped" reports (setup=own_data)
+
+
+@dataclass(frozen=True)
 class Evaluation:
     classical: bool
     realistic_noise: NoiseConfig
@@ -135,6 +140,7 @@ class Paths:
     models: str
     reports: str
     paper_table3: str
+    test_root: str | None = None  # the dataset's test_root, when set (conf/config.yaml derives it)
 
 
 @dataclass(frozen=True)
@@ -172,6 +178,7 @@ class Settings:
     predictor: Predictor
     smoother: Smoother
     noise: NoiseConfig
+    pipeline: Pipeline
     evaluation: Evaluation
     mlflow: MLflow
     ablation: Ablation
