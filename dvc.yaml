@@ -77,6 +77,7 @@ stages:
       - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/noisy_splits.py
       - src/motionrnn/data/splits.py
       - src/motionrnn/errors.py
@@ -123,6 +124,7 @@ stages:
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/windows.py
       - src/motionrnn/errors.py
       - src/motionrnn/geometry
@@ -163,6 +165,7 @@ stages:
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/windows.py
       - src/motionrnn/errors.py
       - src/motionrnn/geometry
@@ -203,6 +206,7 @@ stages:
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/windows.py
       - src/motionrnn/errors.py
       - src/motionrnn/geometry
@@ -237,7 +241,7 @@ stages:
       - src/motionrnn/__init__.py
       - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
-      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
       - src/motionrnn/errors.py
       - src/motionrnn/evaluation/__init__.py
       - src/motionrnn/evaluation/evaluate_prediction.py
@@ -245,7 +249,12 @@ stages:
       - src/motionrnn/evaluation/prediction.py
       - src/motionrnn/evaluation/prediction_report.py
       - src/motionrnn/geometry
-      - src/motionrnn/io
+      - src/motionrnn/io/__init__.py
+      - src/motionrnn/io/asfamc.py
+      - src/motionrnn/io/bvh.py
+      - src/motionrnn/io/files.py
+      - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/store.py
       - src/motionrnn/models/__init__.py
       - src/motionrnn/models/losses.py
       - src/motionrnn/models/network.py
@@ -290,6 +299,7 @@ stages:
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/resample.py
       - src/motionrnn/data/windows.py
       - src/motionrnn/errors.py
@@ -357,6 +367,7 @@ stages:
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
       - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/noisy_splits.py
       - src/motionrnn/data/resample.py
       - src/motionrnn/data/splits.py

@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from motionrnn.data.noise import NoiseConfig, synthesize_set
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise import synthesize_set
 from motionrnn.data.resample import resample
 from motionrnn.evaluation.smoothing import CLASSICAL, FIXED, METRICS, choose_parameters, evaluate_set
 from motionrnn.io.bvh import read_bvh

@@ -23,7 +23,8 @@ import numpy as np
 import torch
 
 from motionrnn.config import compose, get
-from motionrnn.data.noise import NoiseConfig, synthesize_set
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise import synthesize_set
 from motionrnn.evaluation.metrics import l1_distance
 from motionrnn.evaluation.smoothing import dead_view_limitation, evaluate_set, geodesic_deg, summarize
 from motionrnn.geometry.quaternion import sign_aligned_mean

@@ -190,7 +190,8 @@ def test_two_ranks_with_two_workers_each_serve_every_draw_once_with_distinct_noi
     from torch.utils.data import DataLoader
 
     from motionrnn.data.datamodules import RandomWindows
-    from motionrnn.data.noise import NoiseConfig, synthesize_set
+    from motionrnn.data.noise_config import NoiseConfig
+    from motionrnn.data.noise import synthesize_set
     from motionrnn.data.windows import SmoothingWindows
     from tests.conftest import random_quaternions
 

@@ -82,7 +82,8 @@ def test_geodesic_and_position_errors():
 
 
 def test_dead_view_limitation_compares_the_smoother_with_view_a_alone(rng):
-    from motionrnn.data.noise import NoiseConfig, synthesize_set
+    from motionrnn.data.noise_config import NoiseConfig
+    from motionrnn.data.noise import synthesize_set
     from motionrnn.evaluation.smoothing import dead_view_limitation
 
     clean = [qnormalize(rng.normal(size=(40, 3, 4)))]

@@ -6,7 +6,8 @@ import pytorch_lightning as pl
 import torch
 
 from motionrnn.cli import main
-from motionrnn.data.noise import NoiseConfig, motion_rng, synthesize_view
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise import motion_rng, synthesize_view
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.geometry.quaternion import from_expmap, qnormalize
 from motionrnn.inference import load_checkpoint, smooth_motions, smooth_views

@@ -91,7 +91,8 @@ def test_cmu_asfamc_ingests_both_subjects():
 
 @requires_data("cmu", "iclone")
 def test_paper_noise_on_the_iclone_training_split_has_the_paper_statistics():
-    from motionrnn.data.noise import NoiseConfig, synthesize_set
+    from motionrnn.data.noise_config import NoiseConfig
+    from motionrnn.data.noise import synthesize_set
     from motionrnn.data.splits import split_motions
     from motionrnn.evaluation.noise import noise_statistics
 

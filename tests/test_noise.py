@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from motionrnn.data.noise import NoiseConfig, motion_rng, synthesize_pair, synthesize_set, synthesize_view
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise import motion_rng, synthesize_pair, synthesize_set, synthesize_view
 from motionrnn.errors import ConfigError
 from tests.conftest import random_quaternions
 
@@ -143,7 +144,7 @@ def test_paper_config_file_matches_the_paper():
 
 
 def test_noise_mix_overrides_the_noise_and_names_bad_entries():
-    from motionrnn.data.noise import noise_mix
+    from motionrnn.data.noise_config import noise_mix
 
     base = NoiseConfig().to_dict()
     mix = noise_mix(base, [{"weight": 2}, {"weight": 1, "renormalize": True}])

@@ -1,6 +1,7 @@
 import torch
 
-from motionrnn.data.noise import NoiseConfig, synthesize_set
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise import synthesize_set
 from motionrnn.data.windows import PredictionWindows, SmoothingWindows, window_index
 from tests.conftest import random_quaternions
 

@@ -38,8 +38,9 @@ def _smooth(args: argparse.Namespace) -> None:
     from motionrnn.io import read_motion
     from motionrnn.io.bvh import write_bvh
 
-    out = check_output(args.output, (".bvh",), (args.view_a, args.view_b, args.checkpoint))
-    trained = load_checkpoint(args.checkpoint, "smoother")
+    checkpoint = args.checkpoint or (ONLINE_SMOOTHER if args.online else OFFLINE_SMOOTHER)
+    out = check_output(args.output, (".bvh",), (args.view_a, args.view_b, checkpoint))
+    trained = load_checkpoint(checkpoint, "smoother")
     result = smooth_motions(trained, read_motion(args.view_a), read_motion(args.view_b), args.online,
                             progress=sys.stderr.isatty())
     write_bvh(result.motion, out)
@@ -98,6 +99,10 @@ def _score(args: argparse.Namespace) -> None:
     print(json.dumps(result, indent=2) if args.json else format_score(result))
 
 
+# The pipeline's two smoothers (dvc.yaml: train_smoother, train_smoother_online).
+OFFLINE_SMOOTHER, ONLINE_SMOOTHER = "models/smoother/best.ckpt", "models/smoother_online/best.ckpt"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="motionrnn", description="Human-motion predictor and smoother tools")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -112,7 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
     smooth.add_argument("view_a", help="first recording (.bvh); its hierarchy and frame rate are kept")
     smooth.add_argument("view_b", help="second recording, on the same skeleton")
     smooth.add_argument("-o", "--output", required=True, help="the smoothed .bvh to write")
-    smooth.add_argument("--checkpoint", default="models/smoother/best.ckpt", help="trained smoother (default: %(default)s)")
+    smooth.add_argument("--checkpoint", help=f"trained smoother (default: the offline model {OFFLINE_SMOOTHER}, "
+                                             f"or with --online the causal one {ONLINE_SMOOTHER})")
     smooth.add_argument("--online", action="store_true", help="frame by frame with carried state, as a live capture")
     smooth.set_defaults(func=_smooth)
 

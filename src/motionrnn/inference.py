@@ -195,7 +195,8 @@ def synthetic_recording(motion: Motion, seed: int, noise=None) -> Motion:
     """A noisy copy of a clean motion, to try the smoother without two real captures: the
     configured noise model (default: the paper's) on every joint's quaternions, renormalised,
     since a BVH file stores rotations only."""
-    from motionrnn.data.noise import NoiseConfig, motion_rng, synthesize_view
+    from motionrnn.data.noise_config import NoiseConfig
+    from motionrnn.data.noise import motion_rng, synthesize_view
 
     view = synthesize_view(motion.rotations, noise or NoiseConfig(), motion_rng(seed, motion.name))
     noisy = motion.with_frames(qnormalize(view.rotations), motion.root_positions, motion.fps)

@@ -17,7 +17,7 @@ import typing
 from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass, replace
 from typing import Any, Literal, Mapping
 
-from motionrnn.data.noise import NoiseConfig
+from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.errors import ConfigError
 
 TASKS = ("predictor", "smoother", "smoother_online")

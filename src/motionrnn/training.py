@@ -20,7 +20,7 @@ from pytorch_lightning.loggers import MLFlowLogger
 
 from motionrnn.codedeps import import_closure
 from motionrnn.data.datamodules import PredictionData, SmoothingData
-from motionrnn.data.noise import noise_mix
+from motionrnn.data.noise_config import noise_mix
 from motionrnn.errors import UserError
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.models.tasks import PredictorTask

@@ -12,7 +12,7 @@ import torch
 from torch.utils.data import DataLoader, Sampler
 
 from motionrnn.data.augment import Augmentation, find_symmetry
-from motionrnn.data.noise import NoiseConfig
+from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.windows import PredictionWindows, SmoothingWindows
 from motionrnn.errors import UserError
 from motionrnn.io.store import load_store

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from motionrnn.data.noise import NoiseConfig, synthesize_set
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise import synthesize_set
 from motionrnn.io.views import NoisySet
 from motionrnn.data.splits import SPLITS
 from motionrnn.io.views import save_noisy_set

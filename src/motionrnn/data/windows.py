@@ -7,7 +7,8 @@ import torch
 from torch.utils.data import Dataset
 
 from motionrnn.data.augment import Augmentation
-from motionrnn.data.noise import NoiseConfig, synthesize_pair
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise import synthesize_pair
 from motionrnn.io.views import NoisySet
 
 

@@ -9,7 +9,8 @@ import json
 from pathlib import Path
 
 from motionrnn.config import get
-from motionrnn.data.noise import NoiseConfig, synthesize_set
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise import synthesize_set
 from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, choose_parameters,
                                             dead_view_limitation, evaluate_set, plot_frames, plot_l1_distribution,
                                             plot_per_motion_l1, rows_csv, summarize)

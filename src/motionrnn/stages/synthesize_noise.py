@@ -9,7 +9,7 @@ import logging
 from pathlib import Path
 
 from motionrnn.config import get, load_params
-from motionrnn.data.noise import NoiseConfig
+from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.noisy_splits import write_noisy_splits
 from motionrnn.data.splits import SPLITS, split_motions
 from motionrnn.evaluation.noise import noise_statistics, plot_noise_example
