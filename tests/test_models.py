@@ -213,7 +213,7 @@ def test_offline_gate_can_average_over_time(rng):
     assert torch.allclose(out[:, 4], window_mean, atol=1e-9)
 
 
-def test_base_model_starts_near_the_rts_estimate_and_the_base_is_batched(rng):
+def test_base_model_starts_at_the_rts_estimate_and_the_base_is_batched(rng):
     from motionrnn.baselines.kalman import kalman_rts
     from motionrnn.models.smoother import base_estimate
 
@@ -232,4 +232,4 @@ def test_base_model_starts_near_the_rts_estimate_and_the_base_is_batched(rng):
     model = Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, base="kalman_rts",
                      base_params=params, fps=25.0).double()
     out, _ = model(a, b, valid, valid)
-    assert (out - batched).abs().max() < 0.05
+    assert (out - batched).abs().max() < 1e-2  # it starts at the classical estimate

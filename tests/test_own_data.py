@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from motionrnn.geometry.quaternion import from_expmap
 from motionrnn.inference import synthetic_recording
@@ -36,6 +37,7 @@ def copy_repository(target: Path) -> None:
             shutil.copy2(ROOT / name, target / name)
 
 
+@pytest.mark.slow
 def test_own_bvh_folder_trains_evaluates_and_smooths_with_the_documented_command(tmp_path):
     rng = np.random.default_rng(0)
     motion = take(rng)

@@ -124,7 +124,7 @@ class Smoother(nn.Module):
                     logits = self.net.decoder.bias.view(-1)[4 * joints :].view(joints, candidates)
                     view_logits = logits[:, : 2 * len(taps)].view(joints, len(taps), 2)
                     view_logits[:, [k for k, d in enumerate(taps) if d != 0]] = -3.0
-                    logits[:, 2 * len(taps) :] = 4.0  # the base: about 0.95 of the weight
+                    logits[:, 2 * len(taps) :] = 8.0  # the base: all but 0.1% of the weight (Adam still moves the rest)
                 if base != "none":  # no correction yet: the model starts at the classical estimate
                     self.net.decoder.weight[: 4 * joints].zero_()
 
