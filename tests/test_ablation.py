@@ -1,8 +1,15 @@
-"""Ablation tables and figures from job records (no MLflow, no training)."""
+"""Ablation tables and figures from job records (no MLflow, no training), and the smoother_design
+sweep's variants as composed configurations."""
 
 import pytest
+import yaml
 
-from motionrnn.evaluation.ablation import Job, markdown_report, parse_overrides, plot_ablation, swept_keys
+from motionrnn.config import compose
+from motionrnn.evaluation.ablation import Job, markdown_report, parse_overrides, plot_ablation, swept_keys, sweep_order
+from motionrnn.settings import as_dict, parse
+from tests.conftest import ROOT
+
+CONF = ROOT / "conf"
 
 
 def jobs():
@@ -47,3 +54,69 @@ def test_figure_without_a_numeric_swept_value(tmp_path, cells):
             for task in ("smoother", "predictor") for c in cells]
     plot_ablation(runs, tmp_path / "fig.png")
     assert (tmp_path / "fig.png").is_file()
+
+
+def variant_jobs():
+    """The smoother_design sweep's shape: variants swept in a non-alphabetical order, two seeds."""
+    out = []
+    for rank, variant in enumerate(("paper_form", "residual", "gate", "default")):
+        for seed in ("0", "1"):
+            metrics = {"l1": 1.0 - 0.1 * rank, "realistic_l1": 2.0 - 0.1 * rank, "view_mean_l1": 1.5,
+                       "dead_noise_ratio": 1.2, "realistic_view_mean_l1": 2.5, "geodesic_deg": 9.0}
+            out.append(Job({"sweep": "smoother_design", "smoother_variant": variant, "seed": seed}, "smoother", "lstm",
+                           "FINISHED", metrics))
+    return out
+
+
+def test_rows_follow_the_sweeps_order_of_values_and_columns_group_the_noise_forms(tmp_path):
+    order = sweep_order({"smoother_variant": "paper_form,residual,gate,default", "+seed": "0,1"})
+    assert order == {"smoother_variant": ["paper_form", "residual", "gate", "default"], "seed": ["0", "1"]}
+    text = markdown_report("smoother_design", variant_jobs(), [], "f.png", order)
+    lines = text.splitlines()
+    rows = [line.split(" | ")[1] for line in lines if line.startswith("| smoother")]
+    assert rows == ["paper_form", "residual", "gate", "default"]  # not alphabetical
+    header = next(line for line in lines if line.startswith("| task"))
+    assert header == ("| task | smoother_variant | seeds | l1 | geodesic_deg | view_mean_l1 | realistic_l1 | "
+                      "realistic_view_mean_l1 | dead_noise_ratio |")
+    assert "| smoother | paper_form | 2 | 1 ± 0 |" in text and "`realistic_*`" in text
+    # Without the sweep's order (an older parent run): sorted, as before.
+    unordered = [line.split(" | ")[1] for line in markdown_report("s", variant_jobs(), [], "f.png").splitlines()
+                 if line.startswith("| smoother")]
+    assert unordered == sorted(unordered)
+    plot_ablation(variant_jobs(), tmp_path / "fig.png", order)
+    assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def design_variants() -> list[str]:
+    sweep = yaml.safe_load((CONF / "sweep" / "smoother_design.yaml").read_text())
+    return sweep["hydra"]["sweeper"]["params"]["smoother_variant"].split(",")
+
+
+def leaves(section: dict, prefix: str = "") -> dict:
+    out = {}
+    for key, value in section.items():
+        if isinstance(value, dict) and key != "base_params":
+            out.update(leaves(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def test_smoother_design_runs_from_the_papers_form_to_the_default_one_choice_a_row():
+    variants = design_variants()
+    assert sorted(variants) == sorted(p.stem for p in (CONF / "smoother_variant").glob("*.yaml"))
+    rows = []
+    for variant in variants:
+        settings = parse(compose(["+sweep=smoother_design", f"smoother_variant={variant}"], conf_dir=CONF,
+                                 config_name="experiment"))  # every variant parses
+        assert settings.task == "smoother" and settings.experiment.name == "smoother_design"
+        rows.append(leaves(as_dict(settings.smoother)))
+    paper = {"fusion": "none", "features": False, "loss": "l1", "fresh_noise": False, "base": "none", "taps": [0, -1],
+             "bidirectional": False, "position_weight": 0, "acceleration_weight": 0, "augment.mirror": 0,
+             "augment.speed": [1, 1], "augment.heading": False}
+    assert variants[0] == "paper_form" and {k: rows[0][k] for k in paper} == paper
+    assert variants[-1] == "default"
+    assert rows[-1] == leaves(as_dict(parse(compose(conf_dir=CONF)).smoother))  # the last row is the default
+    for before, after, name in zip(rows, rows[1:], variants[1:]):
+        changed = [k for k in after if after[k] != before[k]]
+        assert len(changed) == 1, f"{name} changes {changed}"

@@ -103,3 +103,48 @@ def test_parallel_processes_creating_a_new_sqlite_store_do_not_collide(tmp_path)
     client = mlflow.MlflowClient(tracking_uri=uri)
     found = client.search_runs([client.get_experiment_by_name("race").experiment_id])
     assert len(set(ids)) == 2 and sorted(r.info.run_id for r in found) == sorted(ids)
+
+
+def test_smoother_headline_metrics_cover_both_noise_forms_and_the_dead_view_ratios():
+    from motionrnn.sweeps import headline_metrics
+
+    metrics = {}
+    for form, scale in (("test", 1.0), ("test_realistic", 2.0)):
+        for method in ("gru", "view_mean"):
+            metrics.update({f"{form}/{method}/{m}": scale * (method == "gru") + i
+                            for i, m in enumerate(("l1", "geodesic_deg", "mpjpe_mm", "accel_error"))})
+    for case, ratio in (("noise", 1.3), ("missing", 1.05)):
+        metrics[f"test_dead_view/gru/view_b_{case}/ratio"] = ratio
+    out = headline_metrics("smoother", "gru", metrics)
+    assert out["result/l1"] == 1.0 and out["result/realistic_l1"] == 2.0 and out["result/realistic_accel_error"] == 5.0
+    assert out["result/view_mean_l1"] == out["result/realistic_view_mean_l1"] == 0.0
+    assert out["result/dead_noise_ratio"] == 1.3 and out["result/dead_missing_ratio"] == 1.05
+    online = {k.replace("/gru/", "/gru_online/"): v for k, v in metrics.items()}
+    assert headline_metrics("smoother_online", "gru", online) == out  # the causal model's names
+
+
+@pytest.mark.slow
+def test_the_smoother_design_sweep_reports_its_variants_in_the_sweeps_order(smoke_pipeline):
+    root, cfg = smoke_pipeline
+    uri = f"sqlite:///{root / 'design.db'}"
+    done = experiment(root, "-m", "+sweep=smoother_design", "smoother_variant=residual,paper_form",
+                      f"hydra.sweep.dir={root / 'multirun' / 'design'}", *fixture_overrides(root, cfg, uri))
+    assert done.returncode == 0, done.stderr[-3000:]
+    client = mlflow.MlflowClient(tracking_uri=uri)
+    parent, jobs = sweep_runs(client, "ablation", "smoother_design")
+    assert parent.data.tags["jobs_finished"] == "2"
+    for job in jobs:
+        assert {"result/realistic_l1", "result/dead_missing_ratio"} <= set(job.data.metrics)
+
+    params = dict(cfg, paths=dict(cfg["paths"], reports=str(root / "reports")),
+                  mlflow=dict(cfg["mlflow"], tracking_uri=uri, sweep_experiment="ablation"))
+    (root / "params.yaml").write_text(yaml.safe_dump(params))
+    report = subprocess.run([sys.executable, "-m", "motionrnn.stages.ablation", "--sweep", "smoother_design"],
+                            cwd=root, capture_output=True, text=True)
+    assert report.returncode == 0, report.stderr
+    lines = (root / "reports" / "ablation" / "smoother_design.md").read_text().splitlines()
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in lines if line.startswith("| ")]
+    header, rows = cells[0], [r for r in cells if r[0] == "smoother"]
+    assert [r[1] for r in rows] == ["residual", "paper_form"]  # as swept, not alphabetical
+    assert {"l1", "realistic_l1", "dead_noise_ratio", "dead_missing_ratio"} <= set(header)
+    assert all(len(r) == len(header) and all(r) for r in rows)  # every cell measured

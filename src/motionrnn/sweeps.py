@@ -15,8 +15,8 @@ from hydra.experimental.callback import Callback
 
 from motionrnn.config import get
 from motionrnn.errors import ConfigError, UserError
-from motionrnn.evaluation.ablation import RESULT
-from motionrnn.settings import Settings, as_dict, parse
+from motionrnn.evaluation.ablation import REALISTIC, RESULT, SMOOTHER_METRICS
+from motionrnn.settings import SMOOTHERS, Settings, as_dict, parse
 from motionrnn.tracking import (PARENT_TAG, SWEEP_TAG, close_stale_runs, experiment_id, log_results, open_client,
                                 process_tags, with_retries)
 
@@ -53,11 +53,18 @@ def prepare_data(settings: Settings, task: str) -> None:
 
 def headline_metrics(task: str, cell: str, metrics: dict[str, float]) -> dict[str, float]:
     """The learned model's test metrics under names without the cell type, so that runs of both
-    cells compare: smoother l1, geodesic_deg, mpjpe_mm, accel_error and the view mean's l1;
-    predictor euler_<ms>ms averaged over the actions."""
-    if task == "smoother":
-        out = {f"{RESULT}{m}": metrics[f"test/{cell}/{m}"] for m in ("l1", "geodesic_deg", "mpjpe_mm", "accel_error")}
-        out[f"{RESULT}view_mean_l1"] = metrics["test/view_mean/l1"]
+    cells compare: smoother l1, geodesic_deg, mpjpe_mm, accel_error and the view mean's l1 under
+    the paper's noise, the same prefixed ``realistic_`` under the realistic noise, and the
+    dead-view ratios ``dead_noise_ratio``, ``dead_missing_ratio`` (the model's L1 over view A's
+    when view B is pure noise or missing); predictor euler_<ms>ms averaged over the actions."""
+    if task in SMOOTHERS:
+        name = cell if task == "smoother" else f"{cell}_online"  # as smoothing_report.learned_methods names it
+        out = {}
+        for form, prefix in (("test", ""), ("test_realistic", REALISTIC)):
+            out.update({f"{RESULT}{prefix}{m}": metrics[f"{form}/{name}/{m}"] for m in SMOOTHER_METRICS})
+            out[f"{RESULT}{prefix}view_mean_l1"] = metrics[f"{form}/view_mean/l1"]
+        for case in ("noise", "missing"):
+            out[f"{RESULT}dead_{case}_ratio"] = metrics[f"test_dead_view/{name}/view_b_{case}/ratio"]
         return out
     by_horizon: dict[str, list[float]] = {}
     for name, value in metrics.items():

@@ -1,6 +1,6 @@
 """Ablation reports: a sweep's jobs (as recorded in MLflow) as a table with one row per
-configuration, mean and spread over seeds, and a figure of a metric against the swept value with
-one line per cell type."""
+configuration, in the order the sweep lists its values, mean and spread over seeds, and a figure of
+a metric against the swept value with one line per cell type."""
 
 from __future__ import annotations
 
@@ -12,6 +12,15 @@ import numpy as np
 from motionrnn.io.files import atomic_output
 
 RESULT = "result/"  # prefix of the metrics a sweep job logs under the same name for every cell type
+# The smoother's result metrics (sweeps.headline_metrics), in the report's column order: these under
+# the paper's noise, the same prefixed REALISTIC under the realistic noise, then the dead-view ratios.
+SMOOTHER_METRICS = ("l1", "geodesic_deg", "mpjpe_mm", "accel_error")
+REALISTIC = "realistic_"
+COLUMNS = (*SMOOTHER_METRICS, "view_mean_l1")
+LEGEND = ("Smoother metrics on the test split: unprefixed under the paper's noise, `realistic_*` under "
+          "`evaluation.realistic_noise`; `view_mean_l1` is the views' plain mean (no model); "
+          "`dead_noise_ratio`, `dead_missing_ratio`: the model's L1 over view A's own when view B is pure "
+          "noise or missing (paper noise; the target is at most 1.1).")
 FIGURE_METRIC = {"smoother": "l1", "predictor": "euler_400ms"}
 BASELINE = {"smoother": ("view_mean_l1", "view mean (no model)")}
 NOT_ON_X = ("seed", "model.cell", "task")
@@ -49,6 +58,12 @@ def swept_keys(jobs: list[Job]) -> list[str]:
     return [k for k in keys if len({j.overrides.get(k) for j in jobs}) > 1]
 
 
+def sweep_order(params: dict[str, str]) -> dict[str, list[str]]:
+    """A sweep's parameters as its parent run records them ({'noise_level': '0.25,0.5,1'}) -> the
+    values of each key in the order the sweep lists them."""
+    return {k.lstrip("+~"): [v.strip() for v in str(value).split(",")] for k, value in params.items()}
+
+
 def _sort_key(value: str):
     try:
         return (0, float(value), "")
@@ -56,14 +71,29 @@ def _sort_key(value: str):
         return (1, 0.0, value)
 
 
-def configurations(jobs: list[Job], keys: list[str]) -> dict[tuple, list[Job]]:
-    """Finished jobs grouped by their values of ``keys`` (seed excluded), in sorted order."""
+def _value_key(key: str, value: str, order: dict[str, list[str]]):
+    """The sweep's order of ``value`` where it lists it, else after those, sorted."""
+    listed = order.get(key, [])
+    return (0, listed.index(value), ()) if value in listed else (1, 0, _sort_key(value))
+
+
+def _column_key(metric: str):
+    form = 1 if metric.startswith(REALISTIC) else 2 if metric.startswith("dead_") else 0
+    base = metric.removeprefix(REALISTIC)
+    digits = "".join(c for c in base if c.isdigit())  # euler_80ms before euler_160ms
+    return form, COLUMNS.index(base) if base in COLUMNS else len(COLUMNS), int(digits or 0), base
+
+
+def configurations(jobs: list[Job], keys: list[str], order: dict[str, list[str]] | None = None) -> dict[tuple, list[Job]]:
+    """Finished jobs grouped by their values of ``keys`` (seed excluded), in the sweep's
+    ``order`` (sweep_order) where it lists the values, else sorted."""
     config_keys = [k for k in keys if k != "seed"]
     groups: dict[tuple, list[Job]] = {}
     for job in jobs:
         if job.status == "FINISHED":
             groups.setdefault((job.task, *(job.overrides.get(k, "") for k in config_keys)), []).append(job)
-    return dict(sorted(groups.items(), key=lambda kv: [_sort_key(v) for v in kv[0]]))
+    return dict(sorted(groups.items(), key=lambda kv: [_sort_key(kv[0][0])] + [
+        _value_key(k, v, order or {}) for k, v in zip(config_keys, kv[0][1:])]))
 
 
 def mean_spread(values: list[float]) -> tuple[float, float]:
@@ -71,16 +101,19 @@ def mean_spread(values: list[float]) -> tuple[float, float]:
     return float(np.mean(values)), float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
 
 
-def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str) -> str:
-    """The report: ``header`` lines, the table, the failed jobs and a link to the figure."""
+def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str,
+                    order: dict[str, list[str]] | None = None) -> str:
+    """The report: ``header`` lines, the table (rows in the sweep's ``order``, see
+    configurations), the failed jobs and a link to the figure."""
     keys = swept_keys(jobs)
     config_keys = [k for k in keys if k != "seed"]
-    groups = configurations(jobs, keys)
-    metrics = list(dict.fromkeys(m for js in groups.values() for j in js for m in j.metrics))
+    groups = configurations(jobs, keys, order)
+    metrics = sorted({m for js in groups.values() for j in js for m in j.metrics}, key=_column_key)
     seeds = sorted({len(js) for js in groups.values()})
     lines = [f"# Ablation: sweep `{sweep}`\n", *header,
              f"Swept: {', '.join(keys) or 'nothing'}. Seeds per configuration: {', '.join(map(str, seeds)) or '0'}"
              + (" (cells: mean ± sample standard deviation over seeds)." if seeds and max(seeds) > 1 else "."), "",
+             *([LEGEND, ""] if any(m.startswith(REALISTIC) for m in metrics) else []),
              "| task | " + " | ".join(config_keys + ["seeds"] + metrics) + " |",
              "|" + "---|" * (len(config_keys) + 2 + len(metrics))]
     for (task, *values), members in groups.items():
@@ -102,9 +135,10 @@ def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str)
     return "\n".join(lines)
 
 
-def plot_ablation(jobs: list[Job], path: Path) -> None:
-    """Per task, its headline metric against the first swept key other than seed, cell and task,
-    one line per cell type with the spread over seeds as error bars."""
+def plot_ablation(jobs: list[Job], path: Path, order: dict[str, list[str]] | None = None) -> None:
+    """Per task, its headline metric against the first swept key other than seed, cell and task
+    (its values in the sweep's ``order``, see configurations), one line per cell type with the
+    spread over seeds as error bars."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -118,8 +152,9 @@ def plot_ablation(jobs: list[Job], path: Path) -> None:
     for ax, task in zip(axes[0], tasks):
         mine = [j for j in finished if j.task == task]
         metric = FIGURE_METRIC.get(task, "")
-        xs = sorted({j.overrides.get(x_key, "") if x_key else j.cell for j in mine}, key=_sort_key)
+        xs = {j.overrides.get(x_key, "") if x_key else j.cell for j in mine}
         numeric = bool(xs) and all(_sort_key(x)[0] == 0 for x in xs)
+        xs = sorted(xs, key=_sort_key if numeric else lambda x: _value_key(x_key or "model.cell", x, order or {}))
         position = {x: float(x) if numeric else i for i, x in enumerate(xs)}
 
         def curve(jobs_of_line, name):
@@ -142,7 +177,7 @@ def plot_ablation(jobs: list[Job], path: Path) -> None:
             ax.set_xscale("log", base=2)
             ax.set_xticks(list(position.values()), xs)  # the values as typed, not powers of 2
         if not numeric:
-            ax.set_xticks(list(position.values()), xs)
+            ax.set_xticks(list(position.values()), xs, rotation=30 if len(xs) > 4 else 0, ha="right" if len(xs) > 4 else "center")
         ax.set_xlabel(x_key or "model.cell")
         ax.set_ylabel(f"test {metric}")
         ax.set_title(task)

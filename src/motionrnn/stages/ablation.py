@@ -10,7 +10,7 @@ from pathlib import Path
 
 from motionrnn.config import get, load_params
 from motionrnn.errors import UserError
-from motionrnn.evaluation.ablation import jobs_from_runs, markdown_report, plot_ablation
+from motionrnn.evaluation.ablation import jobs_from_runs, markdown_report, plot_ablation, sweep_order
 from motionrnn.io.files import write_text
 from motionrnn.stages import run_stage
 from motionrnn.tracking import open_client, sweep_runs
@@ -36,8 +36,9 @@ def main(argv: list[str] | None = None) -> None:
               f"{len(jobs) - finished} not.",
               f"Command-line overrides: `{parent.data.tags.get('overrides') or 'none'}`.", ""]
     out = Path(get(cfg, "paths.reports")) / "ablation"
-    plot_ablation(jobs, out / f"{args.sweep}.png")
-    write_text(out / f"{args.sweep}.md", markdown_report(args.sweep, jobs, header, f"{args.sweep}.png"))
+    order = sweep_order(parent.data.params)  # rows and figure in the order the sweep lists its values
+    plot_ablation(jobs, out / f"{args.sweep}.png", order)
+    write_text(out / f"{args.sweep}.md", markdown_report(args.sweep, jobs, header, f"{args.sweep}.png", order))
 
 
 if __name__ == "__main__":
