@@ -1,17 +1,22 @@
-"""Smoothing speed of `motionrnn smooth`, offline and `--online`, for the `cpu` and `paper` model
-sizes on one thread.
+"""Smoothing speed of `motionrnn smooth` (the offline model) and `--online` (the causal model, one
+frame per call), for the `cpu` and `paper` model sizes on one thread.
 
 Times motionrnn.inference.smooth_motions (joint selection, resampling, the model, resampling
 back, embedding into the hierarchy; file reading and writing excluded) on two synthetic 60 fps
 recordings of a 23-joint skeleton, with randomly initialised smoothers: speed does not depend on
-the weights. Frames/s counts the model's frames (25 fps). Run by hand:
-`python benchmarks/smooth_speed.py [--seconds S] [--output FILE]`.
+the weights. The designs are the defaults of conf/config.yaml: `smoother` offline, `smoother`
+with `smoother.online` over it online. Frames/s counts the model's frames (25 fps); each mode
+runs ``--repeats`` times (the machine may be shared): the fields hold the median run, `*_best`
+the fastest. Online also reports the stepper's time per frame, and the torch module called frame
+by frame (what the stepper replaces) for comparison. Run by hand:
+`python benchmarks/smooth_speed.py [--seconds S] [--repeats N] [--output FILE]`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import time
 from pathlib import Path
 
@@ -20,12 +25,15 @@ import torch
 
 from motionrnn.config import compose
 from motionrnn.geometry.quaternion import from_expmap
-from motionrnn.inference import Trained, smooth_motions
+from motionrnn.inference import Trained, model_frames, smooth_motions
+from motionrnn.models.streaming import StreamingSmoother
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.motion import Motion, Skeleton
+from motionrnn.settings import as_dict, parse
 
 JOINTS, INPUT_FPS, MODEL_FPS = 23, 60.0, 25.0
 SIZES = {"cpu": 256, "paper": 1000}
+DESIGN_KEYS = ("fusion", "taps", "features", "use_masks", "bidirectional")
 
 
 def recording(seconds: float, seed: int) -> Motion:
@@ -38,30 +46,74 @@ def recording(seconds: float, seed: int) -> Motion:
     return Motion(f"take{seed}", skeleton, rotations, np.zeros((frames, 3)), INPUT_FPS)
 
 
+def trained_smoother(design: dict, hidden: int, skeleton: Skeleton) -> Trained:
+    torch.manual_seed(0)
+    bones = {"parents": skeleton.parents.tolist(), "offsets_m": skeleton.offsets.tolist()}  # for the pose loss
+    task = SmootherTask(JOINTS, {"hidden_size": hidden, "num_layers": 2, "cell": "lstm"}, design,
+                        {"lr": 1e-3, "lr_decay": 1.0}, list(skeleton.names), MODEL_FPS, bones)
+    return Trained(task.model.eval(), list(skeleton.names), MODEL_FPS, Path("random"), dict(task.hparams))
+
+
+def timed_runs(trained: Trained, a: Motion, b: Motion, online: bool, repeats: int) -> dict:
+    runs = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        result = smooth_motions(trained, a, b, online=online)
+        runs.append((result.model_frames / result.model_seconds, result.model_frames / (time.perf_counter() - started)))
+    model, total = statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
+    return {"model_frames_per_s": round(model, 1), "end_to_end_frames_per_s": round(total, 1),
+            "times_real_time": round(total / MODEL_FPS, 1),
+            "model_frames_per_s_best": round(max(r[0] for r in runs), 1),
+            "end_to_end_frames_per_s_best": round(max(r[1] for r in runs), 1)}
+
+
+@torch.inference_mode()
+def per_frame(trained: Trained, a: Motion, b: Motion, repeats: int) -> dict:
+    """The stepper alone, and the torch module called one frame at a time, on the model's frames."""
+    part_a, part_b = model_frames(a, trained).rotations, model_frames(b, trained).rotations
+    frames, valid = len(part_a), np.ones(len(part_a), dtype=bool)
+    stepper = StreamingSmoother(trained.model)
+    x_a, x_b, out = part_a.astype(stepper.dtype), part_b.astype(stepper.dtype), np.empty(part_a.shape, stepper.dtype)
+    steps = []
+    for _ in range(repeats):
+        stepper.reset()
+        started = time.perf_counter()
+        for t in range(frames):
+            stepper.step(x_a[t], x_b[t], True, True, out=out[t])
+        steps.append((time.perf_counter() - started) / frames)
+    t_a, t_b = (torch.as_tensor(x, dtype=torch.float32)[None] for x in (part_a, part_b))
+    mask = torch.as_tensor(valid)[None]
+    started, state = time.perf_counter(), None
+    for t in range(frames):
+        _, state = trained.model(t_a[:, t : t + 1], t_b[:, t : t + 1], mask[:, t : t + 1], mask[:, t : t + 1], state)
+    module = frames / (time.perf_counter() - started)
+    return {"stepper_us_per_frame": round(statistics.median(steps) * 1e6, 1),
+            "stepper_us_per_frame_best": round(min(steps) * 1e6, 1),
+            "module_frame_by_frame_frames_per_s": round(module, 1)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the recordings")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each mode (median and best reported)")
     parser.add_argument("--output", type=Path, default=Path("reports/benchmarks/smooth_speed.json"))
     args = parser.parse_args()
     torch.set_num_threads(1)
     a, b = recording(args.seconds, 1), recording(args.seconds, 2)
+    settings = parse(compose())
+    # Masks on: the training mix drops frames and views (use_masks: auto).
+    designs = {mode: {**as_dict(settings.smoother_for(task)), "use_masks": True}
+               for mode, task in (("offline", "smoother"), ("online", "smoother_online"))}
     results = {"threads": 1, "joints": JOINTS, "input_fps": INPUT_FPS, "model_fps": MODEL_FPS,
-               "seconds_of_motion": args.seconds, "weights": "random initialisation", "sizes": {}}
-    # The default smoother design (conf/config.yaml), masks on as its training mix drops frames.
-    design = {**compose()["smoother"], "use_masks": True}
+               "seconds_of_motion": args.seconds, "weights": "random initialisation", "repeats": args.repeats,
+               "designs": {mode: {k: d[k] for k in DESIGN_KEYS} for mode, d in designs.items()}, "sizes": {}}
     for size, hidden in SIZES.items():
-        torch.manual_seed(0)
-        task = SmootherTask(JOINTS, {"hidden_size": hidden, "num_layers": 2, "cell": "lstm"}, design,
-                            {"lr": 1e-3, "lr_decay": 1.0}, list(a.skeleton.names), MODEL_FPS)
-        trained = Trained(task.model.eval(), list(a.skeleton.names), MODEL_FPS, Path("random"), dict(task.hparams))
         row = {"hidden_size": hidden}
-        for mode, online in (("offline", False), ("online", True)):
-            started = time.perf_counter()
-            result = smooth_motions(trained, a, b, online=online)
-            total = time.perf_counter() - started
-            row[mode] = {"model_frames_per_s": round(result.model_frames / result.model_seconds, 1),
-                         "end_to_end_frames_per_s": round(result.model_frames / total, 1),
-                         "times_real_time": round(result.model_frames / total / MODEL_FPS, 1)}
+        for mode, design in designs.items():
+            trained = trained_smoother(design, hidden, a.skeleton)
+            row[mode] = timed_runs(trained, a, b, mode == "online", args.repeats)
+            if mode == "online":
+                row[mode].update(per_frame(trained, a, b, args.repeats))
         results["sizes"][size] = row
         print(json.dumps({size: row}))
     args.output.parent.mkdir(parents=True, exist_ok=True)

@@ -23,6 +23,7 @@ from tqdm import tqdm
 from motionrnn.data.resample import resample, sample_frames
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.geometry.quaternion import qnormalize
+from motionrnn.models.streaming import StreamingSmoother
 from motionrnn.motion import Motion, canonicalize, embed_joints, select_joints
 
 log = logging.getLogger(__name__)
@@ -30,6 +31,7 @@ log = logging.getLogger(__name__)
 # Offline smoothing of a causal model runs in chunks with carried state (identical to one pass)
 # so that a progress bar can advance on long files.
 CHUNK_FRAMES = 1000
+PROGRESS_FRAMES = 250  # online: frames between progress bar updates (an update costs more than a frame)
 
 
 @dataclass
@@ -123,7 +125,9 @@ def smooth_views(model: torch.nn.Module, view_a: np.ndarray, view_b: np.ndarray,
     if online and model.bidirectional:
         raise UserError("a bidirectional smoother reads whole sequences both ways: it cannot run online")
     frames = len(view_a)
-    step = 1 if online else (frames if model.bidirectional else CHUNK_FRAMES)
+    if online:
+        return _smooth_online(model, view_a, view_b, valid_a, valid_b, progress)
+    step = frames if model.bidirectional else CHUNK_FRAMES
     a, b, va, vb = _tensor(view_a), _tensor(view_b), _tensor(valid_a).bool(), _tensor(valid_b).bool()
     out, state = [], None
     with tqdm(total=frames, unit="frame", disable=not progress, leave=False) as bar:
@@ -133,6 +137,20 @@ def smooth_views(model: torch.nn.Module, view_a: np.ndarray, view_b: np.ndarray,
             out.append(estimate[0])
             bar.update(estimate.shape[1])
     return torch.cat(out).double().numpy()
+
+
+def _smooth_online(model, view_a, view_b, valid_a, valid_b, progress: bool) -> np.ndarray:
+    """One call per frame of the streaming stepper, as a live capture would make them."""
+    stepper = StreamingSmoother(model)
+    a, b = np.asarray(view_a, stepper.dtype), np.asarray(view_b, stepper.dtype)
+    va, vb = np.asarray(valid_a, bool).tolist(), np.asarray(valid_b, bool).tolist()
+    out = np.empty(a.shape, stepper.dtype)
+    with tqdm(total=len(a), unit="frame", disable=not progress, leave=False) as bar:
+        for t in range(len(a)):
+            stepper.step(a[t], b[t], va[t], vb[t], out=out[t])
+            if t % PROGRESS_FRAMES == PROGRESS_FRAMES - 1 or t == len(a) - 1:
+                bar.update(t + 1 - bar.n)
+    return out.astype(np.float64)
 
 
 @dataclass
