@@ -20,48 +20,39 @@ EPS = 1e-8      # the clamp of qnormalize
 MASKED = -1e4   # the logit of a candidate frame that a view does not hold (Smoother._gate)
 
 
-def _normalize(q: np.ndarray, out: np.ndarray, sq: np.ndarray, norm: np.ndarray) -> None:
-    """out = q / max(|q|, EPS) per quaternion (last axis); sq (like q) and norm are scratch."""
+def _normalize(q: np.ndarray, sq: np.ndarray, norm: np.ndarray) -> None:
+    """q /= max(|q|, EPS) in place, per quaternion along axis 0; sq (like q), norm scratch."""
     np.multiply(q, q, out=sq)
-    np.sum(sq, axis=-1, out=norm)
+    np.add.reduce(sq, axis=0, out=norm)
     np.sqrt(norm, out=norm)
     np.maximum(norm, EPS, out=norm)
-    np.divide(q, norm[..., None], out=out)
-
-
-def _sign_free_l1(a: np.ndarray, b: np.ndarray, out: np.ndarray, scratch: np.ndarray, other: np.ndarray) -> None:
-    """out = min(sum|a - b|, sum|a + b|) over the last axis (torch_quaternion.sign_free_l1)."""
-    np.subtract(a, b, out=scratch)
-    np.abs(scratch, out=scratch)
-    np.sum(scratch, axis=-1, out=out)
-    np.add(a, b, out=scratch)
-    np.abs(scratch, out=scratch)
-    np.sum(scratch, axis=-1, out=other)
-    np.minimum(out, other, out=out)
+    np.divide(q, norm, out=q)
 
 
 class _LSTMLayer:
     """Gate rows reordered (i, f, o, g) and the sigmoid rows halved: one tanh over all gates gives
     each sigmoid as 0.5 * tanh(z / 2) + 0.5. The layer's input and hidden state are adjacent in the
     stepper's buffer (``view``), so one product [W_ih W_hh] @ [x; h] gives every gate; the bias is
-    a column of that product when a constant 1 ends the view."""
+    a column of it where the view holds a constant 1 (``bias_at``). The cell state follows g, so
+    that one product [i, f] * [g, c] gives both terms of the new cell state."""
 
-    def __init__(self, w_ih, w_hh, b_ih, b_hh, view, h, fold_bias: bool, dtype):
+    def __init__(self, w_ih, w_hh, b_ih, b_hh, view, h, bias_at: int | None, dtype):
         hidden = len(h)
         order = np.r_[0 : 2 * hidden, 3 * hidden : 4 * hidden, 2 * hidden : 3 * hidden]
         scale = np.r_[np.full(3 * hidden, 0.5), np.ones(hidden)]
         weight = np.concatenate([w_ih, w_hh], axis=1)[order] * scale[:, None]
         bias = (b_ih + b_hh)[order] * scale
-        if fold_bias:
-            weight = np.concatenate([weight, bias[:, None]], axis=1)
+        if bias_at is not None:
+            weight = np.insert(weight, bias_at, bias, axis=1)
         self.weight = np.ascontiguousarray(weight, dtype=dtype)
-        self.bias = None if fold_bias else bias.astype(dtype)
+        self.bias = None if bias_at is not None else bias.astype(dtype)
         self.view, self.h = view, h
-        self.c, self.tmp = np.zeros(hidden, dtype), np.zeros(hidden, dtype)
-        self.gates = np.zeros(4 * hidden, dtype)
-        g = self.gates
-        self.sigmoids, self.i, self.f, self.o, self.g = (g[: 3 * hidden], g[:hidden], g[hidden : 2 * hidden],
-                                                         g[2 * hidden : 3 * hidden], g[3 * hidden :])
+        self.cells = np.zeros(5 * hidden, dtype)  # i f o g c
+        self.gates, self.sigmoids = self.cells[: 4 * hidden], self.cells[: 3 * hidden]
+        self.input_forget, self.g_c = self.cells[: 2 * hidden], self.cells[3 * hidden :]
+        self.o, self.c = self.cells[2 * hidden : 3 * hidden], self.cells[4 * hidden :]
+        self.terms, self.tmp = np.zeros(2 * hidden, dtype), np.zeros(hidden, dtype)
+        self.input_term, self.forget_term = self.terms[:hidden], self.terms[hidden:]
 
     def reset(self, h0, c0):
         self.h[:], self.c[:] = h0, c0
@@ -73,9 +64,8 @@ class _LSTMLayer:
         np.tanh(self.gates, out=self.gates)
         np.multiply(self.sigmoids, 0.5, out=self.sigmoids)
         np.add(self.sigmoids, 0.5, out=self.sigmoids)
-        np.multiply(self.f, self.c, out=self.c)
-        np.multiply(self.i, self.g, out=self.tmp)
-        np.add(self.c, self.tmp, out=self.c)
+        np.multiply(self.input_forget, self.g_c, out=self.terms)  # i * g, f * c
+        np.add(self.input_term, self.forget_term, out=self.c)
         np.tanh(self.c, out=self.tmp)
         np.multiply(self.o, self.tmp, out=self.h)
 
@@ -119,82 +109,84 @@ class StreamingSmoother:
     """``step(view_a, view_b, valid_a, valid_b)`` smooths frame t from the two views (J, 4) and
     their masks at t, and returns the estimate (J, 4): ``Smoother.forward`` on the whole motion,
     frame t, from frames up to t only. ``reset()`` starts a new motion. The weights are copied at
-    construction: later changes to the module are not seen."""
+    construction: later changes to the module are not seen.
+
+    Inside, quaternions are component-major ((4, ..., J): a sum over components adds four
+    contiguous rows), and the first layer's columns and the decoder's rows are permuted to match."""
 
     def __init__(self, model: Smoother):
         if model.bidirectional or max(model.taps) > 0:
             raise ValueError("a bidirectional smoother or one with future taps cannot run frame by frame")
         rnn = model.net.rnn
         self.dtype = np.float64 if next(model.parameters()).dtype == torch.float64 else np.float32
-        joints, hidden, layers = model.joints, rnn.hidden_size, rnn.num_layers
+        joints, hidden, layers, inputs = model.joints, rnn.hidden_size, rnn.num_layers, rnn.input_size
         self.joints, self.fusion, self.features, self.use_masks = joints, model.fusion, model.features, model.use_masks
         self.taps = model.taps
         with torch.no_grad():
             params = {k: v.detach().cpu().double().numpy() for k, v in model.net.state_dict().items()}
-        inputs = rnn.input_size
-        # One buffer [x, h_1, ..., h_L, 1]: each layer reads [its input, its state] as one view.
-        self.buffer = np.zeros(inputs + layers * hidden + 1, self.dtype)
-        self.buffer[-1] = 1.0
+        # One buffer [x, 1, h_1, ..., h_L, 1]: each layer reads [its input, its state] as one view,
+        # the first and the last with a constant 1 for their bias.
+        self.buffer = np.zeros(inputs + layers * hidden + 2, self.dtype)
+        self.buffer[inputs] = self.buffer[-1] = 1.0
         b = self.buffer
-        self.views = b[: 8 * joints].reshape(2, joints, 4)
+        component, view, joint = np.meshgrid(np.arange(4), np.arange(2), np.arange(joints), indexing="ij")
+        columns = np.arange(inputs)  # the module's input column fed by each buffer entry
+        columns[: 8 * joints] = (view * 4 * joints + joint * 4 + component).ravel()
+        self.views = b[: 8 * joints].reshape(4, 2, joints)
         cue = 8 * joints + (2 if self.use_masks else 0)
         self.masks = b[8 * joints : cue]
-        # The cues are fed cue-major ([norm error A, B, jump A, B, disagreement] x J), the module's
-        # input joint-major (J x 5 cues): the first layer's columns are permuted to match.
-        columns = np.arange(inputs)
-        if self.features:
-            self.norm_error = b[cue : cue + 2 * joints].reshape(2, joints)
-            self.jump = b[cue + 2 * joints : cue + 4 * joints].reshape(2, joints)
-            self.disagreement = b[cue + 4 * joints : cue + 5 * joints]
+        if self.features:  # cue-major: [norm error A, B, jump A, B, disagreement] x J
             columns[cue:] = cue + (5 * np.arange(joints)[None, :] + np.arange(5)[:, None]).ravel()
+            self.norm_error = b[cue : cue + 2 * joints].reshape(2, joints)
+            self.pair_cues = b[cue + 2 * joints : cue + 5 * joints].reshape(3, joints)  # jumps A, B; disagreement
+            self.jump, self.disagreement = self.pair_cues[:2], self.pair_cues[2]
         self.layers = []
         for layer in range(layers):
-            start = 0 if layer == 0 else inputs + (layer - 1) * hidden
-            state = b[inputs + layer * hidden : inputs + (layer + 1) * hidden]
+            first, last = layer == 0, layer == layers - 1
+            state = b[inputs + 1 + layer * hidden : inputs + 1 + (layer + 1) * hidden]
+            x = b[:inputs] if first else b[inputs + 1 + (layer - 1) * hidden : inputs + 1 + layer * hidden]
             w_ih, w_hh = params[f"rnn.weight_ih_l{layer}"], params[f"rnn.weight_hh_l{layer}"]
-            if layer == 0:
+            if first:
                 w_ih = w_ih[:, columns]
             b_ih, b_hh = params[f"rnn.bias_ih_l{layer}"], params[f"rnn.bias_hh_l{layer}"]
             if rnn.mode == "LSTM":
-                last = layer == layers - 1  # its view may end with the constant 1: the bias folds in
-                end = inputs + (layer + 1) * hidden + (1 if last else 0)
-                self.layers.append(_LSTMLayer(w_ih, w_hh, b_ih, b_hh, b[start:end], state, last, self.dtype))
+                start = 0 if first else inputs + 1 + (layer - 1) * hidden
+                end = inputs + 1 + (layer + 1) * hidden + (1 if last and not first else 0)
+                bias_at = inputs if first else (2 * hidden if last else None)
+                self.layers.append(_LSTMLayer(w_ih, w_hh, b_ih, b_hh, b[start:end], state, bias_at, self.dtype))
             else:
-                self.layers.append(_GRULayer(w_ih, w_hh, b_ih, b_hh, b[start : inputs + layer * hidden], state,
-                                             self.dtype))
+                self.layers.append(_GRULayer(w_ih, w_hh, b_ih, b_hh, x, state, self.dtype))
         self.h0 = params["h0"][:, 0].astype(self.dtype)
         self.c0 = params["c0"][:, 0].astype(self.dtype) if "c0" in params else [None] * layers
-        # The decoder reads [h_L, 1]; its gate logits are reordered candidate-major (C x J).
+        # The decoder reads [h_L, 1]; the correction comes out (4, J), the gate logits (C, J).
         candidates = 2 * len(self.taps)
         rows = np.arange(params["decoder.weight"].shape[0])
+        rows[: 4 * joints] = (4 * np.arange(joints)[None, :] + np.arange(4)[:, None]).ravel()
         if self.fusion == "gate":
             rows[4 * joints :] = 4 * joints + (candidates * np.arange(joints)[None, :]
                                                + np.arange(candidates)[:, None]).ravel()
         decoder = np.concatenate([params["decoder.weight"], params["decoder.bias"][:, None]], axis=1)[rows]
         self.decoder = np.ascontiguousarray(decoder, dtype=self.dtype)
-        self.decoder_input = b[inputs + (layers - 1) * hidden :]
+        self.decoder_input = b[inputs + 1 + (layers - 1) * hidden :]
         self.decoded = np.zeros(len(rows), self.dtype)
-        self.correction = self.decoded[: 4 * joints].reshape(joints, 4)
+        self.correction = self.decoded[: 4 * joints].reshape(4, joints)
         self.logits = self.decoded[4 * joints :].reshape(-1, joints)  # empty unless the gate
-        # The unit views of the last frames, frame t in slot t % slots, and their masks.
+        # The unit views of the last frames (frame t in slot t % slots) and their masks.
         self.slots = model.history + 1
-        self.units = np.zeros((self.slots, 2, joints, 4), self.dtype)
+        self.units = np.zeros((4, self.slots, 2, joints), self.dtype)
         self.candidate_slots = [np.array([(phase + d) % self.slots for d in self.taps]) for phase in range(self.slots)]
-        self.candidates = np.zeros((candidates, joints, 4), self.dtype)
-        self.tapped_units = self.candidates.reshape(len(self.taps), 2, joints, 4)
+        self.tapped = np.zeros((4, len(self.taps), 2, joints), self.dtype)
+        self.candidates = self.tapped.reshape(4, candidates, joints)
         self.arange = np.arange(joints)
-        self._scratch(joints, candidates)
-        self.reset()
-
-    def _scratch(self, joints: int, candidates: int):
         d = self.dtype
-        self.sq2, self.norm2, self.other2 = np.zeros((2, joints, 4), d), np.zeros((2, joints), d), np.zeros((2, joints), d)
-        self.sq, self.norm, self.other = np.zeros((joints, 4), d), np.zeros(joints, d), np.zeros(joints, d)
-        self.estimate, self.aside = np.zeros((joints, 4), d), np.zeros((joints, 4), d)
-        self.by_candidate = np.zeros((candidates, joints, 4), d)
-        self.weights, self.signed = np.zeros((candidates, joints), d), np.zeros((candidates, joints), d)
-        self.dots = np.zeros((candidates, joints), d)
+        self.sq2, self.norm2 = np.zeros((4, 2, joints), d), np.zeros((2, joints), d)
+        self.pairs = np.zeros((2, 4, 3, joints), d)  # [unit A, B, A] against [previous A, B, unit B]
+        self.pair_diff, self.pair_other = np.zeros((4, 3, joints), d), np.zeros((3, joints), d)
+        self.sq, self.norm, self.estimate = np.zeros((4, joints), d), np.zeros(joints, d), np.zeros((4, joints), d)
+        self.by_candidate = np.zeros((4, candidates, joints), d)
+        self.weights, self.dots = np.zeros((candidates, joints), d), np.zeros((candidates, joints), d)
         self.peak, self.total = np.zeros(joints, d), np.zeros(joints, d)
+        self.reset()
 
     def reset(self):
         """Start a new motion: the learned initial state, and nothing before the first frame."""
@@ -208,28 +200,29 @@ class StreamingSmoother:
              out: np.ndarray | None = None) -> np.ndarray:
         valid_a, valid_b = bool(valid_a), bool(valid_b)
         slot = self.frame % self.slots
-        views, unit = self.views, self.units[slot]
-        np.copyto(views[0], view_a)  # the raw views are inputs, whether held or not
-        np.copyto(views[1], view_b)
+        views = self.views
+        np.copyto(views[:, 0], view_a.T)  # the raw views are inputs, whether held or not
+        np.copyto(views[:, 1], view_b.T)
         np.multiply(views, views, out=self.sq2)
-        np.sum(self.sq2, axis=-1, out=self.norm2)
+        np.add.reduce(self.sq2, axis=0, out=self.norm2)
         np.sqrt(self.norm2, out=self.norm2)
         if self.features:
             np.subtract(self.norm2, 1.0, out=self.norm_error)
             np.abs(self.norm_error, out=self.norm_error)
         np.maximum(self.norm2, EPS, out=self.norm2)
-        np.divide(views, self.norm2[..., None], out=unit)
+        if self.features:
+            self._cues(slot, valid_a, valid_b)
+        else:
+            np.divide(views, self.norm2, out=self.units[:, slot])
         if self.use_masks:
             self.masks[0], self.masks[1] = valid_a, valid_b
-        if self.features:
-            self._cues(unit, slot, valid_a, valid_b)
         self.valid[slot] = (valid_a, valid_b)
         for layer in self.layers:
             layer.step()
         np.dot(self.decoder, self.decoder_input, out=self.decoded)
         out = np.empty((self.joints, 4), self.dtype) if out is None else out
         if self.fusion == "none":
-            np.copyto(out, self.correction)
+            np.copyto(out, self.correction.T)
         elif self.fusion == "mean":
             self._mean(valid_a, valid_b, out)
         else:
@@ -237,14 +230,28 @@ class StreamingSmoother:
         self.frame += 1
         return out
 
-    def _cues(self, unit, slot, valid_a, valid_b):
-        """reliability_features of this frame, written into the input buffer."""
+    def _cues(self, slot, valid_a, valid_b):
+        """The unit views of this frame, and reliability_features written into the input buffer:
+        the jumps and the disagreement are one sign-free L1 distance of three pairs."""
+        units, previous = self.pairs[0], self.pairs[1]
+        np.divide(self.views, self.norm2, out=units[:, :2])
+        np.copyto(self.units[:, slot], units[:, :2])
+        np.copyto(units[:, 2], units[:, 0])
         if self.frame == 0:  # no frame before: each view is its own previous frame
-            previous, (held_a, held_b) = unit, (valid_a, valid_b)
+            np.copyto(previous[:, :2], units[:, :2])
+            held_a, held_b = valid_a, valid_b
         else:
-            previous, (held_a, held_b) = self.units[(slot - 1) % self.slots], self.valid[(slot - 1) % self.slots]
-        _sign_free_l1(unit, previous, self.jump, self.sq2, self.other2)
-        _sign_free_l1(unit[0], unit[1], self.disagreement, self.sq, self.other)
+            np.copyto(previous[:, :2], self.units[:, (slot - 1) % self.slots])
+            held_a, held_b = self.valid[(slot - 1) % self.slots]
+        np.copyto(previous[:, 2], units[:, 1])
+        diff, cues = self.pair_diff, self.pair_cues
+        np.subtract(units, previous, out=diff)
+        np.abs(diff, out=diff)
+        np.add.reduce(diff, axis=0, out=cues)
+        np.add(units, previous, out=diff)
+        np.abs(diff, out=diff)
+        np.add.reduce(diff, axis=0, out=self.pair_other)
+        np.minimum(cues, self.pair_other, out=cues)
         if not valid_a:
             self.norm_error[0] = 1.0
         if not valid_b:
@@ -258,51 +265,52 @@ class StreamingSmoother:
 
     def _mean(self, valid_a, valid_b, out):
         """qnormalize(correction + sign_aligned_mean(views)) of this frame."""
-        a, b, mean = self.views[0], self.views[1], self.estimate
+        a, b, mean, other = self.views[:, 0], self.views[:, 1], self.estimate, self.sq2[:, 0]
         if not (valid_a or valid_b):
             mean[:] = 0.0
-            mean[:, 0] = 1.0
+            mean[0] = 1.0
         else:
-            np.multiply(a, b, out=self.sq)
-            np.sum(self.sq, axis=-1, out=self.norm)
-            np.copyto(self.aside, b)
+            np.copyto(other, b)
             if valid_a:
-                np.negative(b, out=self.aside, where=(self.norm < 0)[:, None])
+                np.multiply(a, b, out=self.sq)
+                np.add.reduce(self.sq, axis=0, out=self.norm)
+                np.negative(b, out=other, where=self.norm < 0)
             np.multiply(a, float(valid_a), out=mean)
-            np.multiply(self.aside, float(valid_b), out=self.aside)
-            np.add(mean, self.aside, out=mean)
+            np.multiply(other, float(valid_b), out=other)
+            np.add(mean, other, out=mean)
             np.divide(mean, float(valid_a) + float(valid_b), out=mean)
-        _normalize(mean, mean, self.sq, self.norm)
-        np.add(self.correction, mean, out=out)
-        _normalize(out, out, self.sq, self.norm)
+        _normalize(mean, self.sq, self.norm)
+        np.add(self.correction, mean, out=mean)
+        _normalize(mean, self.sq, self.norm)
+        np.copyto(out, mean.T)
 
     def _gate(self, slot, out):
         """Smoother._gate of this frame: softmax weights over the unit candidates, signs taken
         from the most trusted one."""
-        candidates, logits, weights = self.candidates, self.logits, self.weights
-        np.take(self.units, self.candidate_slots[slot], axis=0, out=self.tapped_units, mode="clip")
+        candidates, logits, weights, by_candidate = self.candidates, self.logits, self.weights, self.by_candidate
+        np.take(self.units, self.candidate_slots[slot], axis=1, out=self.tapped, mode="clip")
         for k, frame_slot in enumerate(self.candidate_slots[slot]):
             held_a, held_b = self.valid[frame_slot]
             if not held_a:
                 logits[2 * k] = MASKED
             if not held_b:
                 logits[2 * k + 1] = MASKED
-        np.max(logits, axis=0, out=self.peak)
+        np.maximum.reduce(logits, axis=0, out=self.peak)
         np.subtract(logits, self.peak, out=weights)
-        np.exp(weights, out=weights)
-        np.sum(weights, axis=0, out=self.total)
-        np.divide(weights, self.total, out=weights)
-        trusted = candidates[weights.argmax(axis=0), self.arange]
-        np.multiply(candidates, trusted, out=self.by_candidate)
-        np.sum(self.by_candidate, axis=-1, out=self.dots)
-        np.copyto(self.signed, weights)
-        np.negative(weights, out=self.signed, where=self.dots < 0)
-        np.multiply(candidates, self.signed[..., None], out=self.by_candidate)
-        fused = self.estimate
-        np.sum(self.by_candidate, axis=0, out=fused)
-        _normalize(fused, fused, self.sq, self.norm)
-        np.add(fused, self.correction, out=out)
-        _normalize(out, out, self.sq, self.norm)
-        np.multiply(out, trusted, out=self.sq)
-        np.sum(self.sq, axis=-1, out=self.norm)
-        np.negative(out, out=out, where=(self.norm < 0)[:, None])
+        np.exp(weights, out=weights)  # the softmax up to its sum per joint, which normalising the mean removes
+        trusted = candidates[:, weights.argmax(axis=0), self.arange]
+        np.multiply(candidates, trusted[:, None], out=by_candidate)
+        # Each weight takes the sign of its dot product (copysign): a sum started at +0.0 never
+        # ends at -0.0, so that a zero dot keeps the weight positive, as where(dot < 0, -w, w).
+        np.add.reduce(by_candidate, axis=0, out=self.dots, initial=0.0)
+        np.copysign(weights, self.dots, out=weights)
+        np.multiply(candidates, weights, out=by_candidate)
+        estimate = self.estimate
+        np.add.reduce(by_candidate, axis=1, out=estimate)
+        _normalize(estimate, self.sq, self.norm)
+        np.add(estimate, self.correction, out=estimate)
+        _normalize(estimate, self.sq, self.norm)
+        np.multiply(estimate, trusted, out=self.sq)
+        np.add.reduce(self.sq, axis=0, out=self.norm, initial=0.0)
+        np.copysign(1.0, self.norm, out=self.norm)
+        np.multiply(estimate.T, self.norm[:, None], out=out)
