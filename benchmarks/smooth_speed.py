@@ -7,8 +7,9 @@ recordings of a 23-joint skeleton, with randomly initialised smoothers: speed do
 the weights. The designs are the defaults of conf/config.yaml: `smoother` offline, `smoother`
 with `smoother.online` over it online. Frames/s counts the model's frames (25 fps); each mode
 runs ``--repeats`` times (the machine may be shared): the fields hold the median run, `*_best`
-the fastest. Online also reports the stepper's time per frame, and the torch module called frame
-by frame (what the stepper replaces) for comparison. Run by hand:
+the fastest. Online also reports the stepper's time per frame, the torch module called frame by
+frame (what the stepper replaces; its first 500 frames) and the matrix-vector products alone (the
+floor of any one-frame step) for comparison. Run by hand:
 `python benchmarks/smooth_speed.py [--seconds S] [--repeats N] [--output FILE]`.
 """
 
@@ -34,6 +35,8 @@ from motionrnn.settings import as_dict, parse
 JOINTS, INPUT_FPS, MODEL_FPS = 23, 60.0, 25.0
 SIZES = {"cpu": 256, "paper": 1000}
 DESIGN_KEYS = ("fusion", "taps", "features", "use_masks", "bidirectional")
+MODULE_FRAMES = 500   # frames of the torch module called one at a time (the slow reference)
+PRODUCT_CALLS = 1000  # frames of matrix-vector products timed per run
 
 
 def recording(seconds: float, seed: int) -> Motion:
@@ -81,15 +84,40 @@ def per_frame(trained: Trained, a: Motion, b: Motion, repeats: int) -> dict:
         for t in range(frames):
             stepper.step(x_a[t], x_b[t], True, True, out=out[t])
         steps.append((time.perf_counter() - started) / frames)
+    module_frames = min(frames, MODULE_FRAMES)
     t_a, t_b = (torch.as_tensor(x, dtype=torch.float32)[None] for x in (part_a, part_b))
     mask = torch.as_tensor(valid)[None]
     started, state = time.perf_counter(), None
-    for t in range(frames):
+    for t in range(module_frames):
         _, state = trained.model(t_a[:, t : t + 1], t_b[:, t : t + 1], mask[:, t : t + 1], mask[:, t : t + 1], state)
-    module = frames / (time.perf_counter() - started)
+    module = module_frames / (time.perf_counter() - started)
     return {"stepper_us_per_frame": round(statistics.median(steps) * 1e6, 1),
             "stepper_us_per_frame_best": round(min(steps) * 1e6, 1),
-            "module_frame_by_frame_frames_per_s": round(module, 1)}
+            "module_frame_by_frame_frames_per_s": round(module, 1),
+            **matrix_products(trained.model.net, repeats)}
+
+
+def matrix_products(net, repeats: int) -> dict:
+    """The floor under any frame-by-frame step: the products of the recurrent layers and the
+    decoder with one frame's vectors, on float32 matrices of the model's shapes. They read every
+    weight once per frame: beyond a few MB that is memory traffic, not arithmetic."""
+    rng = np.random.default_rng(0)
+    shapes = [(p.shape[0], p.shape[1] + q.shape[1]) for p, q in
+              ((getattr(net.rnn, f"weight_ih_l{k}"), getattr(net.rnn, f"weight_hh_l{k}")) for k in range(net.rnn.num_layers))]
+    shapes.append(tuple(net.decoder.weight.shape))
+    matrices = [rng.normal(size=s).astype(np.float32) for s in shapes]
+    vectors = [rng.normal(size=s[1]).astype(np.float32) for s in shapes]
+    outputs = [np.empty(s[0], np.float32) for s in shapes]
+    runs = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        for _ in range(PRODUCT_CALLS):
+            for m, v, o in zip(matrices, vectors, outputs):
+                np.dot(m, v, out=o)
+        runs.append((time.perf_counter() - started) / PRODUCT_CALLS)
+    return {"weights_mb": round(sum(m.nbytes for m in matrices) / 1e6, 2),
+            "matrix_products_us_per_frame": round(statistics.median(runs) * 1e6, 1),
+            "matrix_products_us_per_frame_best": round(min(runs) * 1e6, 1)}
 
 
 def main() -> None:
