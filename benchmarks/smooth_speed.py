@@ -38,7 +38,7 @@ from motionrnn.settings import as_dict, parse
 
 JOINTS, INPUT_FPS, MODEL_FPS = 23, 60.0, 25.0
 SIZES = {"cpu": 256, "paper": 1000}
-DESIGN_KEYS = ("fusion", "taps", "features", "use_masks", "bidirectional")
+DESIGN_KEYS = ("fusion", "taps", "features", "use_masks", "bidirectional", "base")
 MODULE_FRAMES = 500   # frames of the torch module called one at a time (the slow reference)
 PRODUCT_CALLS = 1000  # frames of matrix-vector products timed per run
 
@@ -138,7 +138,7 @@ def main() -> None:
                for mode, task in (("offline", "smoother"), ("online", "smoother_online"))}
     results = {"threads": 1, "joints": JOINTS, "input_fps": INPUT_FPS, "model_fps": MODEL_FPS,
                "seconds_of_motion": args.seconds, "weights": "random initialisation", "repeats": args.repeats,
-               "designs": {mode: {k: d[k] for k in DESIGN_KEYS} for mode, d in designs.items()}, "sizes": {}}
+               "designs": {mode: {k: d.get(k) for k in DESIGN_KEYS} for mode, d in designs.items()}, "sizes": {}}
     for size, hidden in SIZES.items():
         row = {"hidden_size": hidden}
         for mode, design in designs.items():

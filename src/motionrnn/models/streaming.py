@@ -115,8 +115,9 @@ class StreamingSmoother:
     contiguous rows), and the first layer's columns and the decoder's rows are permuted to match."""
 
     def __init__(self, model: Smoother):
-        if model.bidirectional or max(model.taps) > 0:
-            raise ValueError("a bidirectional smoother or one with future taps cannot run frame by frame")
+        if model.bidirectional or max(model.taps) > 0 or model.base != "none":
+            raise ValueError("a bidirectional smoother, or one with future taps or a whole-sequence base, "
+                             "cannot run frame by frame")
         rnn = model.net.rnn
         self.dtype = np.float64 if next(model.parameters()).dtype == torch.float64 else np.float32
         joints, hidden, layers, inputs = model.joints, rnn.hidden_size, rnn.num_layers, rnn.input_size
