@@ -5,8 +5,9 @@ reliability cues, the candidate stacks of the gate, nn.LSTM's per-call checks), 
 of dispatch for a few dozen numbers. The stepper reads the module's weights once into numpy arrays
 laid out for one frame, keeps every intermediate in a preallocated buffer and computes the cells,
 the cues and the gate with in-place numpy calls (a numpy call costs a fraction of a torch one):
-what remains is mostly the matrix-vector products. It computes what ``Smoother.forward`` computes,
-frame by frame.
+what remains is mostly the matrix-vector products. Those read every weight once a frame (4.6 MB
+for hidden 256, 2 layers: more than a core's L2 cache), so memory traffic, not arithmetic, sets
+the floor. It computes what ``Smoother.forward`` computes, frame by frame.
 """
 
 from __future__ import annotations
