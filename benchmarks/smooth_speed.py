@@ -7,9 +7,9 @@ recordings of a 23-joint skeleton, with randomly initialised smoothers: speed do
 the weights. The designs are the defaults of conf/config.yaml: `smoother` offline, `smoother`
 with `smoother.online` over it online. Frames/s counts the model's frames (25 fps); each mode
 runs ``--repeats`` times (the machine may be shared): the fields hold the median run, `*_best`
-the fastest. Online also reports the stepper's time per frame, the torch module called frame by
-frame (what the stepper replaces; its first 500 frames) and the matrix-vector products alone (the
-floor of any one-frame step) for comparison. Run by hand:
+the fastest. Online also reports the stepper's time per frame (wall and process CPU time), the
+torch module called frame by frame (what the stepper replaces; its first 500 frames) and the
+matrix-vector products alone (the floor of any one-frame step) for comparison. Run by hand:
 `python benchmarks/smooth_speed.py [--seconds S] [--repeats N] [--output FILE]`.
 """
 
@@ -76,18 +76,23 @@ def timed_runs(trained: Trained, a: Motion, b: Motion, online: bool, repeats: in
 
 @torch.inference_mode()
 def per_frame(trained: Trained, a: Motion, b: Motion, repeats: int) -> dict:
-    """The stepper alone, and the torch module called one frame at a time, on the model's frames."""
+    """On the model's frames: the stepper alone, in wall and in process CPU time (on a shared
+    machine the second leaves out the time the process waited for a core), interleaved with the
+    matrix-vector products alone; then the torch module called one frame at a time."""
     part_a, part_b = model_frames(a, trained).rotations, model_frames(b, trained).rotations
     frames, valid = len(part_a), np.ones(len(part_a), dtype=bool)
     stepper = StreamingSmoother(trained.model)
     x_a, x_b, out = part_a.astype(stepper.dtype), part_b.astype(stepper.dtype), np.empty(part_a.shape, stepper.dtype)
-    steps = []
+    products = MatrixProducts(trained.model.net)
+    steps, cpu, floor = [], [], []
     for _ in range(repeats):
         stepper.reset()
-        started = time.perf_counter()
+        started, started_cpu = time.perf_counter(), time.process_time()
         for t in range(frames):
             stepper.step(x_a[t], x_b[t], True, True, out=out[t])
         steps.append((time.perf_counter() - started) / frames)
+        cpu.append((time.process_time() - started_cpu) / frames)
+        floor.append(products.seconds_per_frame())
     module_frames = min(frames, MODULE_FRAMES)
     t_a, t_b = (torch.as_tensor(x, dtype=torch.float32)[None] for x in (part_a, part_b))
     mask = torch.as_tensor(valid)[None]
@@ -95,33 +100,39 @@ def per_frame(trained: Trained, a: Motion, b: Motion, repeats: int) -> dict:
     for t in range(module_frames):
         _, state = trained.model(t_a[:, t : t + 1], t_b[:, t : t + 1], mask[:, t : t + 1], mask[:, t : t + 1], state)
     module = module_frames / (time.perf_counter() - started)
-    return {"stepper_us_per_frame": round(statistics.median(steps) * 1e6, 1),
-            "stepper_us_per_frame_best": round(min(steps) * 1e6, 1),
-            "module_frame_by_frame_frames_per_s": round(module, 1),
-            **matrix_products(trained.model.net, repeats)}
+
+    def us(values, pick):
+        return round(pick(values) * 1e6, 1)
+
+    return {"stepper_us_per_frame": us(steps, statistics.median), "stepper_us_per_frame_best": us(steps, min),
+            "stepper_cpu_us_per_frame": us(cpu, statistics.median), "stepper_cpu_us_per_frame_best": us(cpu, min),
+            "module_frame_by_frame_frames_per_s": round(module, 1), "weights_mb": products.megabytes,
+            "matrix_products_us_per_frame": us(floor, statistics.median),
+            "matrix_products_us_per_frame_best": us(floor, min)}
 
 
-def matrix_products(net, repeats: int) -> dict:
+class MatrixProducts:
     """The floor under any frame-by-frame step: the products of the recurrent layers and the
     decoder with one frame's vectors, on float32 matrices of the model's shapes. They read every
     weight once per frame: beyond a few MB that is memory traffic, not arithmetic."""
-    rng = np.random.default_rng(0)
-    shapes = [(p.shape[0], p.shape[1] + q.shape[1]) for p, q in
-              ((getattr(net.rnn, f"weight_ih_l{k}"), getattr(net.rnn, f"weight_hh_l{k}")) for k in range(net.rnn.num_layers))]
-    shapes.append(tuple(net.decoder.weight.shape))
-    matrices = [rng.normal(size=s).astype(np.float32) for s in shapes]
-    vectors = [rng.normal(size=s[1]).astype(np.float32) for s in shapes]
-    outputs = [np.empty(s[0], np.float32) for s in shapes]
-    runs = []
-    for _ in range(repeats):
+
+    def __init__(self, net):
+        rng = np.random.default_rng(0)
+        rnn = net.rnn
+        shapes = [(getattr(rnn, f"weight_ih_l{k}").shape[0],
+                   getattr(rnn, f"weight_ih_l{k}").shape[1] + getattr(rnn, f"weight_hh_l{k}").shape[1])
+                  for k in range(rnn.num_layers)] + [tuple(net.decoder.weight.shape)]
+        self.matrices = [rng.normal(size=s).astype(np.float32) for s in shapes]
+        self.vectors = [rng.normal(size=s[1]).astype(np.float32) for s in shapes]
+        self.outputs = [np.empty(s[0], np.float32) for s in shapes]
+        self.megabytes = round(sum(m.nbytes for m in self.matrices) / 1e6, 2)
+
+    def seconds_per_frame(self) -> float:
         started = time.perf_counter()
         for _ in range(PRODUCT_CALLS):
-            for m, v, o in zip(matrices, vectors, outputs):
+            for m, v, o in zip(self.matrices, self.vectors, self.outputs):
                 np.dot(m, v, out=o)
-        runs.append((time.perf_counter() - started) / PRODUCT_CALLS)
-    return {"weights_mb": round(sum(m.nbytes for m in matrices) / 1e6, 2),
-            "matrix_products_us_per_frame": round(statistics.median(runs) * 1e6, 1),
-            "matrix_products_us_per_frame_best": round(min(runs) * 1e6, 1)}
+        return (time.perf_counter() - started) / PRODUCT_CALLS
 
 
 def main() -> None:
