@@ -31,8 +31,8 @@ import torch
 from motionrnn.config import compose
 from motionrnn.geometry.quaternion import from_expmap
 from motionrnn.inference import Trained, model_frames, smooth_motions
-from motionrnn.models.streaming import StreamingSmoother
 from motionrnn.models.smoother_task import SmootherTask
+from motionrnn.models.streaming import StreamingSmoother
 from motionrnn.motion import Motion, Skeleton
 from motionrnn.settings import as_dict, parse
 
