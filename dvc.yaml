@@ -129,7 +129,13 @@ stages:
       - src/motionrnn/errors.py
       - src/motionrnn/geometry
       - src/motionrnn/io
-      - src/motionrnn/models
+      - src/motionrnn/models/__init__.py
+      - src/motionrnn/models/losses.py
+      - src/motionrnn/models/network.py
+      - src/motionrnn/models/predictor.py
+      - src/motionrnn/models/smoother.py
+      - src/motionrnn/models/smoother_task.py
+      - src/motionrnn/models/tasks.py
       - src/motionrnn/motion.py
       - src/motionrnn/settings.py
       - src/motionrnn/stages/__init__.py
@@ -170,7 +176,13 @@ stages:
       - src/motionrnn/errors.py
       - src/motionrnn/geometry
       - src/motionrnn/io
-      - src/motionrnn/models
+      - src/motionrnn/models/__init__.py
+      - src/motionrnn/models/losses.py
+      - src/motionrnn/models/network.py
+      - src/motionrnn/models/predictor.py
+      - src/motionrnn/models/smoother.py
+      - src/motionrnn/models/smoother_task.py
+      - src/motionrnn/models/tasks.py
       - src/motionrnn/motion.py
       - src/motionrnn/settings.py
       - src/motionrnn/stages/__init__.py
@@ -211,7 +223,13 @@ stages:
       - src/motionrnn/errors.py
       - src/motionrnn/geometry
       - src/motionrnn/io
-      - src/motionrnn/models
+      - src/motionrnn/models/__init__.py
+      - src/motionrnn/models/losses.py
+      - src/motionrnn/models/network.py
+      - src/motionrnn/models/predictor.py
+      - src/motionrnn/models/smoother.py
+      - src/motionrnn/models/smoother_task.py
+      - src/motionrnn/models/tasks.py
       - src/motionrnn/motion.py
       - src/motionrnn/settings.py
       - src/motionrnn/stages/__init__.py
