@@ -29,7 +29,7 @@ predictor:
     start: 1.0
     decay: 0.995
 smoother:
-  window: 60
+  window: 30
   fusion: gate
   taps:
   - -2

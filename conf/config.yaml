@@ -51,7 +51,7 @@ predictor:
     decay: 0.995       # factor per epoch (QuaterNet's)
 
 smoother:             # the offline model (`motionrnn smooth`); `online` below changes it into the causal one
-  window: 60
+  window: 30           # frames per training window (1.2 s at 25 fps); whole motions at evaluation
   fusion: gate         # gate: learned per-joint weights over both views at the frames `taps`, plus a
                        #   correction | mean: a correction of the views' mean | none: the paper's form
   taps: [-2, -1, 0, 1, 2]  # frame offsets the gate reads (future ones need bidirectional: offline)
