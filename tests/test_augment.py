@@ -1,12 +1,10 @@
 """Augmentation of clean windows: mirroring found from names and offsets, speed change, heading."""
 
 import numpy as np
-import pytest
 from scipy.spatial.transform import Rotation
 
 from motionrnn.data.augment import Augmentation, find_symmetry, mirror, random_heading, time_warp
 from motionrnn.geometry.kinematics import forward_kinematics
-from motionrnn.geometry.quaternion import qnormalize
 
 NAMES = ["Hips", "LeftUpLeg", "LeftLeg", "RightUpLeg", "RightLeg", "Spine", "Head"]
 PARENTS = np.array([-1, 0, 1, 0, 3, 0, 5])

@@ -4,7 +4,6 @@ beside the published ones, config errors named by key, and none of the smoother'
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 

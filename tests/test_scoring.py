@@ -2,11 +2,9 @@
 
 import json
 
-import numpy as np
 import pytest
 
 from motionrnn.cli import main
-from motionrnn.geometry.quaternion import qnormalize
 from motionrnn.io.bvh import read_bvh, write_bvh
 from motionrnn.scoring import score
 from tests.test_inference import noisy, recording
