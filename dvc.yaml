@@ -159,6 +159,53 @@ stages:
       - reports/train/predictor.json:
           cache: false
 
+  train_predictor_gru:   # the predictor with QuaterNet's cell, beside the paper's LSTM
+    cmd: python -m motionrnn.stages.train predictor --name predictor_gru model.cell=gru
+    deps:
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/codedeps.py
+      - src/motionrnn/config.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/augment.py
+      - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry
+      - src/motionrnn/io
+      - src/motionrnn/models/__init__.py
+      - src/motionrnn/models/losses.py
+      - src/motionrnn/models/network.py
+      - src/motionrnn/models/predictor.py
+      - src/motionrnn/models/smoother.py
+      - src/motionrnn/models/smoother_task.py
+      - src/motionrnn/models/tasks.py
+      - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
+      - src/motionrnn/stages/__init__.py
+      - src/motionrnn/stages/train.py
+      - src/motionrnn/tracking.py
+      - src/motionrnn/training.py
+      - data/resampled
+      - data/splits
+    params:
+      - seed
+      - model
+      - trainer
+      - optim
+      - predictor
+      - prediction_dataset.name
+      - pipeline.predictor
+    outs:
+      - models/predictor_gru:
+          persist: true   # an interrupted run resumes from its last checkpoint
+    metrics:
+      - reports/train/predictor_gru.json:
+          cache: false
+
   train_smoother:      # the offline model (`motionrnn smooth`)
     cmd: python -m motionrnn.stages.train smoother
     deps:
@@ -286,6 +333,7 @@ stages:
       - conf/reported/table3.csv
       - data/resampled
       - models/predictor   # one per folder of evaluation.predictors
+      - models/predictor_gru
     params:
       - prediction_dataset   # whole: its actions exist only for Human3.6M
       - paths.paper_table3

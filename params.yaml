@@ -39,9 +39,17 @@ smoother:
   - 2
   base: kalman_rts
   base_params:
-    q: 10.0
+  - q: 10.0
     r: 0.02
     gate: 5.0
+    norm_tolerance: 0.2
+  - q: 100.0
+    r: 0.02
+    gate: 5.0
+    norm_tolerance: 0.2
+  - q: 10.0
+    r: 0.005
+    gate: 3.0
     norm_tolerance: 0.2
   features: true
   loss: sign_invariant
@@ -74,7 +82,7 @@ smoother:
     dead_view_mode: missing
   online:
     bidirectional: false
-    base: none
+    base: kalman_forward
     taps:
     - 0
     - -1
@@ -82,6 +90,7 @@ evaluation:
   classical: true
   predictors:
   - predictor
+  - predictor_gru
   compare_with:
   - Our model
   - QuaterNet
@@ -283,7 +292,7 @@ model:
   hidden_size: 256
   num_layers: 2
 trainer:
-  smoother_max_steps: 2500
+  smoother_max_steps: 1500
   accelerator: cpu
   devices: 1
   strategy: auto

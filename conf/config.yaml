@@ -55,9 +55,14 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
   fusion: gate         # gate: learned per-joint weights over both views at the frames `taps`, plus a
                        #   correction | mean: a correction of the views' mean | none: the paper's form
   taps: [-2, -1, 0, 1, 2]  # frame offsets the gate reads (future ones need bidirectional: offline)
-  base: kalman_rts     # a classical estimate fed in and gated with the views (offline) | none
-  base_params: {q: 10.0, r: 0.02, gate: 5.0, norm_tolerance: 0.2}  # its settings (baselines/kalman.py): those
-                       #   the validation split chose for kalman_rts on MPJPE under the paper's noise
+  base: kalman_rts     # a classical estimate fed in and gated with the views: kalman_rts (offline),
+                       #   kalman_forward (causal) | none
+  base_params:         # its parameter sets (baselines/kalman.py), one candidate each; the model starts at
+                       #   the first. Those the validation split chose for kalman_rts: on MPJPE and
+                       #   acceleration (both noise forms), on L1 under the paper's noise, on L1 under webcam
+    - {q: 10.0, r: 0.02, gate: 5.0, norm_tolerance: 0.2}
+    - {q: 100.0, r: 0.02, gate: 5.0, norm_tolerance: 0.2}
+    - {q: 10.0, r: 0.005, gate: 3.0, norm_tolerance: 0.2}
   features: true       # feed reliability cues: each view's norm error and jump, the views' disagreement
   loss: sign_invariant # sign_invariant: q and -q count as the same rotation | l1: the paper's Eq. 1
   position_weight: 1.0     # + root-relative joint positions by forward kinematics (metres, summed over joints)
@@ -79,14 +84,14 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
     - {weight: 0.1, dead_view_fraction: 1.0, dead_view_mode: missing}   # one view missing
   online:              # the causal model for live use (`motionrnn smooth --online`): these settings over the above
     bidirectional: false
-    base: none
+    base: kalman_forward   # the causal filter, frame by frame (same base_params)
     taps: [0, -1]
 
 evaluation:
   classical: true          # the smoother's report includes the classical methods (tuned on validation);
                            #   sweep jobs that compare learned models only may turn it off
-  predictors: [predictor]  # folders under paths.models whose best.ckpt is a measured row of
-                           #   reports/prediction, named by its cell (add each to the stage's deps)
+  predictors: [predictor, predictor_gru]  # folders under paths.models whose best.ckpt is a measured row of
+                                         #   reports/prediction, named by its cell (add each to the stage's deps)
   compare_with: [Our model, QuaterNet]  # rows of paths.paper_table3 each measured row counts its
                                         #   cells at or below
 

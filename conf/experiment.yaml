@@ -1,6 +1,6 @@
 # The Hydra app `python -m motionrnn.experiment`: the pipeline's configuration (config.yaml, the
 # one DVC composes into params.yaml) plus what one experiment job needs. `-m` sweeps; ready-made
-# sweeps are selected with one override: `+sweep=noise_levels`, `+sweep=cell`, `+sweep=noise_cell`, `+sweep=smoother_design`.
+# sweeps are selected with one override: `+sweep=noise_levels`, `+sweep=cell`, `+sweep=noise_cell`, `+sweep=smoother_design`, `+sweep=predictor_design`.
 defaults:
   - config
   - override hydra/launcher: serial   # or parallel (joblib), slurm (submitit): conf/hydra/launcher/

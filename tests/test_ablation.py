@@ -95,7 +95,7 @@ def design_variants() -> list[str]:
 def leaves(section: dict, prefix: str = "") -> dict:
     out = {}
     for key, value in section.items():
-        if isinstance(value, dict) and key != "base_params":
+        if isinstance(value, dict):
             out.update(leaves(value, f"{prefix}{key}."))
         else:
             out[f"{prefix}{key}"] = value
@@ -120,3 +120,25 @@ def test_smoother_design_runs_from_the_papers_form_to_the_default_one_choice_a_r
     for before, after, name in zip(rows, rows[1:], variants[1:]):
         changed = [k for k in after if after[k] != before[k]]
         assert len(changed) == 1, f"{name} changes {changed}"
+
+
+def test_predictor_design_rows_each_change_one_key_of_the_default():
+    sweep = yaml.safe_load((CONF / "sweep" / "predictor_design.yaml").read_text())
+    variants = sweep["hydra"]["sweeper"]["params"]["predictor_variant"].split(",")
+    assert sorted(variants) == sorted(p.stem for p in (CONF / "predictor_variant").glob("*.yaml"))
+    assert variants[0] == "default"
+
+    def row(variant):
+        settings = parse(compose(["+sweep=predictor_design", f"predictor_variant={variant}"], conf_dir=CONF,
+                                 config_name="experiment"))
+        assert settings.task == "predictor" and settings.experiment.name == "predictor_design"
+        return leaves({"predictor": as_dict(settings.predictor), "model": as_dict(settings.model),
+                       "optim": as_dict(settings.optim), "trainer": as_dict(settings.trainer)})
+
+    default = row("default")
+    defaults = parse(compose(conf_dir=CONF))
+    assert default == leaves({"predictor": as_dict(defaults.predictor), "model": as_dict(defaults.model),
+                              "optim": as_dict(defaults.optim), "trainer": as_dict(defaults.trainer)})
+    for variant in variants[1:]:
+        changed = [k for k, v in row(variant).items() if v != default[k]]
+        assert len(changed) == 1, f"{variant} changes {changed}"

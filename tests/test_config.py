@@ -1,8 +1,11 @@
+import re
 from pathlib import Path
 
+import pytest
 import yaml
 
-from motionrnn.config import compose, dataset_configs
+from motionrnn.config import compose, dataset_configs, with_overrides
+from motionrnn.errors import ConfigError
 from tests.conftest import ROOT
 
 
@@ -23,3 +26,13 @@ def test_overrides_compose_like_dvc_exp_run():
     assert cfg["dataset"]["root"] == "data/raw/cmu/bvh"  # interpolations are resolved
     # cmu_bvh is now both the smoother's dataset and an extra: it is ingested once.
     assert [d["name"] for d in dataset_configs(cfg)] == ["h36m", "cmu_bvh", "cmu_asfamc"]
+
+
+def test_with_overrides_changes_existing_keys_only():
+    cfg = {"model": {"cell": "lstm", "hidden_size": 256}, "seed": 0}
+    out = with_overrides(cfg, ["model.cell=gru", "seed=3", "model.hidden_size=128"])
+    assert out == {"model": {"cell": "gru", "hidden_size": 128}, "seed": 3}
+    assert cfg["model"]["cell"] == "lstm"  # the input is left as it was
+    for bad, key in (["model.cel=gru"], "model.cel"), (["modle.cell=gru"], "modle"), (["model.cell"], "model.cell"):
+        with pytest.raises(ConfigError, match=re.escape(key)):
+            with_overrides(cfg, bad)

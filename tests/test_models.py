@@ -224,12 +224,49 @@ def test_base_model_starts_at_the_rts_estimate_and_the_base_is_batched(rng):
     valid = torch.ones(2, 40, dtype=torch.bool)
     valid[1, 10:15] = False
     params = {"q": 10.0, "r": 0.01, "gate": 3.0}
-    batched = base_estimate(a, b, valid, valid, 25.0, params)
+    batched, _ = base_estimate(a, b, valid, valid, 25.0, "kalman_rts", params)
     single = kalman_rts(a[1].numpy(), b[1].numpy(), valid[1].numpy(), valid[1].numpy(), 25.0, **params)
     assert np.allclose(batched[1].numpy(), single, atol=1e-9)
     with pytest.raises(ValueError, match="bidirectional"):
         Smoother(joints=3, hidden_size=8, base="kalman_rts", fps=25.0)
-    model = Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, base="kalman_rts",
-                     base_params=params, fps=25.0).double()
+    other = {"q": 1000.0, "r": 0.05, "gate": 5.0}
+    with pytest.raises(ValueError, match="base_params"):
+        Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, base="kalman_rts", fps=25.0)
+    second, _ = base_estimate(a, b, valid, valid, 25.0, "kalman_rts", other)
+    for sets, start in (([params], batched), ([params, other], TQ.qnormalize(batched + second))):
+        model = Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, base="kalman_rts",
+                         base_params=sets, fps=25.0).double()
+        out, _ = model(a, b, valid, valid)
+        assert (out - start).abs().max() < 1e-2  # it starts at the classical estimate, the sets' mean
+    # the second set is a candidate too: a gate that trusts it alone returns its estimate
+    with torch.no_grad():
+        logits = model.net.decoder.bias.view(-1)[4 * 3 :].view(3, -1)
+        logits[:, -2], logits[:, -1] = -1e3, 1e3
     out, _ = model(a, b, valid, valid)
-    assert (out - batched).abs().max() < 1e-2  # it starts at the classical estimate
+    assert (out - second).abs().max() < 1e-6
+
+
+def test_a_causal_model_on_the_forward_kalman_base_streams_in_chunks(rng):
+    from motionrnn.baselines.kalman import kalman_forward
+
+    torch.manual_seed(0)
+    clean = tensor(random_quaternions(rng, (1, 1, 3))).expand(1, 40, 3, 4)
+    a = TQ.qnormalize(clean + 0.02 * torch.randn(1, 40, 3, 4, dtype=torch.float64))
+    b = TQ.qnormalize(clean + 0.02 * torch.randn(1, 40, 3, 4, dtype=torch.float64))
+    valid_a, valid_b = torch.ones(1, 40, dtype=torch.bool), torch.ones(1, 40, dtype=torch.bool)
+    valid_b[0, 12:20] = False
+    sets = [{"q": 10.0, "r": 0.02, "gate": 5.0}, {"q": 100.0, "r": 0.02, "gate": 5.0}]
+    model = Smoother(joints=3, hidden_size=8, base="kalman_forward", base_params=sets, fps=25.0).double()
+    with torch.no_grad():
+        whole, _ = model(a, b, valid_a, valid_b)
+        filtered = kalman_forward(a[0].numpy(), b[0].numpy(), valid_a[0].numpy(), valid_b[0].numpy(), 25.0, **sets[0])
+        assert np.abs(whole[0].numpy() - filtered).max() < 1e-2  # it starts at the causal filter
+        state, parts = None, []
+        for start in range(0, 40, 7):
+            span = slice(start, start + 7)
+            out, next_state = model(a[:, span], b[:, span], valid_a[:, span], valid_b[:, span], state)
+            again, _ = model(a[:, span], b[:, span], valid_a[:, span], valid_b[:, span], state)
+            assert torch.equal(out, again)  # a state used twice gives the same result twice
+            parts.append(out)
+            state = next_state
+    assert torch.allclose(torch.cat(parts, dim=1), whole, atol=1e-10)

@@ -41,31 +41,31 @@ def run_stage(root, cfg, monkeypatch):
     return root / "reports" / "prediction"
 
 
-def test_the_default_stage_writes_the_published_rows_beside_the_lstm(trained, monkeypatch):
+def test_the_default_stage_writes_the_published_rows_beside_the_lstm_and_the_gru(trained, monkeypatch):
     root, cfg = trained
     out = run_stage(root, cfg, monkeypatch)
     metrics = json.loads((out / "metrics.json").read_text())
-    assert set(metrics) == {"zero_velocity", "lstm"} and set(metrics["lstm"]) == {"walking"}
+    assert list(metrics) == ["zero_velocity", "lstm", "gru"] and set(metrics["lstm"]) == {"walking"}
     assert set(metrics["lstm"]["walking"]) == {"80", "160", "320", "400", "560", "1000"}
     table = (out / "table.md").read_text()
     published = [line.split(",")[0] for line in COMMITTED_TABLE.read_text().splitlines()[1:]]
     for method in published:
         assert f"| {method} | reported |" in table
-    assert "| lstm | measured | this pipeline |" in table
+    assert "| lstm | measured | this pipeline |" in table and "| gru | measured | this pipeline |" in table
     assert "| n/a |" in table  # the fixture holds walking only
     assert "cells at or below Our model" in table and "of 4 |" in table  # walking's four cells
     assert "average of 1 actions" in (out / "all_actions.md").read_text()
     assert (out / "error_vs_horizon.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_every_configured_predictor_is_a_row_named_by_its_cell(trained, monkeypatch):
+def test_only_the_configured_predictors_are_rows(trained, monkeypatch):
     root, cfg = trained
     cfg = json.loads(json.dumps(cfg))
-    cfg["evaluation"]["predictors"] = ["predictor", "predictor_gru"]
+    cfg["evaluation"]["predictors"] = ["predictor_gru"]
     out = run_stage(root, cfg, monkeypatch)
-    assert list(json.loads((out / "metrics.json").read_text())) == ["zero_velocity", "lstm", "gru"]
+    assert list(json.loads((out / "metrics.json").read_text())) == ["zero_velocity", "gru"]
     table = (out / "table.md").read_text()
-    assert "| lstm | measured |" in table and "| gru | measured |" in table
+    assert "| lstm | measured |" not in table and "| gru | measured |" in table
 
 
 @pytest.mark.parametrize("key, value, message", [

@@ -46,9 +46,10 @@ def test_training_fingerprint_covers_the_whole_import_closure_of_the_weight_code
 
 def test_the_settings_choices_are_the_models_own():
     from motionrnn.models.losses import LOSSES
-    from motionrnn.models.smoother import FUSIONS
+    from motionrnn.models.smoother import BASES, FUSIONS
     from motionrnn.settings import Smoother
 
     hints = typing.get_type_hints(Smoother)
     assert set(typing.get_args(hints["fusion"])) == set(FUSIONS)
     assert set(typing.get_args(hints["loss"])) == set(LOSSES)
+    assert set(typing.get_args(hints["base"])) == set(BASES)

@@ -59,6 +59,9 @@ DESIGNS = {
     "mean": {"fusion": "mean", "use_masks": True},
     "mean_gru_no_features": {"fusion": "mean", "features": False, "cell": "gru"},
     "none": {"fusion": "none"},
+    "gate_kalman_bases": {"use_masks": True, "base": "kalman_forward", "fps": 25.0,
+                          "base_params": [{"q": 10.0, "r": 0.02, "gate": 5.0, "norm_tolerance": 0.2},
+                                          {"q": 100.0, "r": 0.05, "gate": 3.0}]},
 }
 
 

@@ -11,7 +11,7 @@ experiment:
 # pipeline's budget on 2 cores.
 smoother:
   bidirectional: false
-  base: none
+  base: kalman_forward
   taps: [0, -1]
 hydra:
   sweeper:

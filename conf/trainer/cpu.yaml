@@ -9,7 +9,8 @@ model:
 trainer:
   profile: cpu
   max_steps: 6000
-  smoother_max_steps: 2500     # each of the two smoother models: they start from a classical estimate
+  smoother_max_steps: 1500     # each of the two smoother models: they start from classical estimates (three
+                               #   Kalman filters a window make the offline model's step about 0.75 s)
   max_minutes: 60              # a hard cap for a loaded machine; the step budget is what normally ends the run
   steps_per_epoch: 3           # about one window per training motion, as QuaterNet's epochs
   val_every_n_epochs: 34       # validate about every 100 steps

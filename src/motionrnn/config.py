@@ -85,6 +85,26 @@ def get(cfg: dict, dotted: str) -> Any:
     return node
 
 
+def with_overrides(cfg: dict, overrides: list[str]) -> dict:
+    """A copy of cfg with each ``dotted.key=value`` (the value read as YAML) put in; the key must
+    exist already, so that a typo is an error rather than a silently ignored setting."""
+    import copy
+
+    import yaml
+
+    out = copy.deepcopy(cfg)
+    for override in overrides:
+        dotted, sep, text = override.partition("=")
+        if not sep or not dotted:
+            raise ConfigError(override, "an override is KEY=VALUE, e.g. model.cell=gru")
+        *parents, leaf = dotted.split(".")
+        node = get(out, ".".join(parents)) if parents else out
+        if not isinstance(node, dict) or leaf not in node:
+            raise ConfigError(dotted, "no such key to override")
+        node[leaf] = yaml.safe_load(text)
+    return out
+
+
 def dataset_configs(cfg: dict) -> list[dict]:
     """Every dataset the pipeline ingests: the predictor's, the smoother's and the extras,
     each once (by name)."""

@@ -101,8 +101,8 @@ class Smoother:
     window: int = positive()
     fusion: Literal["none", "mean", "gate"]  # models.smoother.FUSIONS (kept from importing torch models
     taps: list                               # into every stage's code deps; tests/test_config.py compares)
-    base: Literal["none", "kalman_rts"]      # models.smoother.BASES
-    base_params: dict                        # baselines.kalman.kalman_rts keyword arguments
+    base: Literal["none", "kalman_rts", "kalman_forward"]  # models.smoother.BASES
+    base_params: list                        # of baselines.kalman.kalman_rts keyword arguments
     features: bool
     loss: Literal["l1", "sign_invariant"]    # models.losses.LOSSES
     position_weight: float = positive(strict=False)

@@ -101,9 +101,12 @@ def run_experiment(settings: Settings, job_dir: Path, overrides: list[str], pare
         torch.set_num_threads(settings.trainer.threads)
         prepare_data(settings, task)
         reports = Path(settings.paths.reports)
-        train(settings, task, Path(settings.paths.models) / task, reports / "train" / f"{task}.json", run_id=run_id)
+        report = train(settings, task, Path(settings.paths.models) / task, reports / "train" / f"{task}.json",
+                       run_id=run_id)
         out, metrics = (evaluate_smoother if task == "smoother" else evaluate_predictor)(settings.raw)
-        log_results(client, run_id, {**metrics, **headline_metrics(task, settings.model.cell, metrics)}, out)
+        # what the job cost beside what it measured: sweeps on a time budget differ in steps
+        cost = {f"{RESULT}train_steps": report["steps"], f"{RESULT}train_minutes": report["wall_s"] / 60}
+        log_results(client, run_id, {**metrics, **headline_metrics(task, settings.model.cell, metrics), **cost}, out)
     except BaseException as exc:
         _terminate(client, run_id, exc)
         raise

@@ -46,52 +46,77 @@ class _Track:
 
 
 def _usable(view: np.ndarray, valid: np.ndarray, norm_tolerance: float | None) -> np.ndarray:
-    """(T, J): the cells a view may measure: frames it holds (``valid`` per frame (T,), or per
-    frame and joint (T, J)) and, with a tolerance, quaternions whose norm is within it of 1 (lost
-    tracking leaves non-unit values)."""
+    """(..., J): the cells a view may measure: frames it holds (``valid``: one flag per frame, or
+    per frame and joint) and, with a tolerance, quaternions whose norm is within it of 1 (lost
+    tracking leaves non-unit values). Works on whole sequences (T, J, 4) and on frames (J, 4)."""
     valid = np.asarray(valid, bool)
-    ok = np.broadcast_to(valid[:, None] if valid.ndim == 1 else valid, view.shape[:2]).copy()
+    shape = view.shape[:-1]
+    ok = np.broadcast_to(valid if valid.ndim == len(shape) else valid[..., None], shape).copy()
     if norm_tolerance is not None:
         ok &= np.abs(np.linalg.norm(view, axis=-1) - 1.0) <= norm_tolerance
     return ok
 
 
-def _filter(views: np.ndarray, usable: np.ndarray, fps: float, q: float, r: float, gate: float, state):
-    """The forward pass over views (V, T, J, 4) with usable (V, T, J), from ``state``, the prior
-    of the first frame. Returns the priors (predictions) and posteriors of every frame."""
-    frames, joints = views.shape[1:3]
-    dt = 1.0 / fps
-    q00, q01, q11 = q * dt**3 / 3, q * dt**2 / 2, q * dt  # white-noise acceleration
-    r2, gate2 = r * r, gate * gate
-    # Whether each view moved less than the speed limit since its previous frame (up to sign).
-    dots = np.abs(np.sum(views[:, 1:] * views[:, :-1], -1))
-    norms2 = np.sum(views * views, -1)
-    step2 = norms2[:, 1:] + norms2[:, :-1] - 2 * dots
-    continuous = np.zeros_like(usable)
-    continuous[:, 1:] = usable[:, 1:] & usable[:, :-1] & (step2 <= (_MAX_SPEED * dt) ** 2)
-    measured, may_restart = usable.any(0), continuous.any(0)
-    prior, posterior = _Track(frames, joints), _Track(frames, joints)
-    xq, xv, p00, p01, p11 = state
-    misses = np.zeros(joints, int)
-    for t in range(frames):
-        if t:
+def _start(first: np.ndarray, usable: np.ndarray, r: float, gate: float):
+    """The prior of the first frame (views (V, J, 4), usable (V, J)), at rest: the mean of the
+    views where they agree there (or the one view usable there), as certain as one measurement;
+    where they disagree, view A (a dead view A is left within frames: the gate then rejects both
+    views, and the filter restarts at the continuous one); where neither is usable, the identity,
+    vague."""
+    joints = first.shape[1]
+    (view_a, view_b), (ok_a, ok_b) = first, usable
+    dot = np.sum(view_a * view_b, -1)
+    agree = np.sum(view_a**2, -1) + np.sum(view_b**2, -1) - 2 * np.abs(dot) <= 2 * (gate * r) ** 2
+    xq = sign_aligned_mean(view_a, view_b, ok_a, ok_b & (agree | ~ok_a))
+    p00 = np.where(ok_a | ok_b, r * r, _START_VARIANCE[0])
+    return xq, np.zeros((joints, 4)), p00, np.zeros(joints), np.full(joints, _START_VARIANCE[1])
+
+
+class _ForwardFilter:
+    """The forward filter, one frame per ``step(z, usable)`` (views (V, J, 4) of the frame and
+    the cells they may measure (V, J)); returns the frame's prior (prediction) and posterior
+    states. ``state``: the prior of the first frame (None: _start from the first frame)."""
+
+    def __init__(self, fps: float, q: float, r: float, gate: float, state=None):
+        self.dt = 1.0 / fps
+        self.noise = q * self.dt**3 / 3, q * self.dt**2 / 2, q * self.dt  # white-noise acceleration
+        self.r, self.gate = r, gate
+        self.r2, self.gate2, self.max_step2 = r * r, gate * gate, (_MAX_SPEED * self.dt) ** 2
+        self.state, self.previous, self.misses = state, None, None
+
+    def step(self, z: np.ndarray, usable: np.ndarray):
+        dt, r2 = self.dt, self.r2
+        if self.state is None:
+            self.state = _start(z, usable, self.r, self.gate)
+        xq, xv, p00, p01, p11 = self.state
+        if self.previous is not None:
+            q00, q01, q11 = self.noise
             xq = xq + dt * xv
             p00, p01, p11 = p00 + 2 * dt * p01 + dt * dt * p11 + q00, p01 + dt * p11 + q01, p11 + q11
-        prior.put(t, (xq, xv, p00, p01, p11))
-        z = views[:, t]  # (V, J, 4)
+        prior = (xq, xv, p00, p01, p11)
+        norms2 = np.sum(z * z, -1)
+        # Whether each view moved less than the speed limit since its previous frame (up to sign).
+        if self.previous is None:
+            continuous = np.zeros_like(usable)
+            self.misses = np.zeros(z.shape[1], int)
+        else:
+            before, usable_before, norms2_before = self.previous
+            step2 = norms2 + norms2_before - 2 * np.abs(np.sum(z * before, -1))
+            continuous = usable & usable_before & (step2 <= self.max_step2)
+        self.previous = z, usable, norms2
         dot = np.einsum("vjc,jc->vj", z, xq)
-        distance2 = norms2[:, t] + np.einsum("jc,jc->j", xq, xq) - 2 * np.abs(dot)  # to the nearer of z, -z
+        distance2 = norms2 + np.einsum("jc,jc->j", xq, xq) - 2 * np.abs(dot)  # to the nearer of z, -z
         # Gate every view against the prediction, before any of them moves it.
-        accept = usable[:, t] & (distance2 <= gate2 * (p00 + r2))
+        accept = usable & (distance2 <= self.gate2 * (p00 + r2))
         count = accept.sum(0)
-        misses = np.where(count > 0, 0, misses + measured[t])
-        lost = (misses >= _PATIENCE) & may_restart[t]
+        self.misses = np.where(count > 0, 0, self.misses + usable.any(0))
+        lost = (self.misses >= _PATIENCE) & continuous.any(0)
         if lost.any():
-            nearest = np.argmin(np.where(continuous[:, t], distance2, np.inf), axis=0)[lost]
+            nearest = np.argmin(np.where(continuous, distance2, np.inf), axis=0)[lost]
             xq, xv, p00, p01, p11 = xq.copy(), xv.copy(), p00.copy(), p01.copy(), p11.copy()
             xq[lost] = z[nearest, lost] * np.where(dot[nearest, lost] < 0, -1.0, 1.0)[:, None]
             xv[lost], p00[lost], p01[lost], p11[lost] = 0.0, r2, 0.0, _START_VARIANCE[1]
-            count[lost], misses[lost] = 0, 0
+            count[lost], self.misses[lost] = 0, 0
             accept[:, lost] = False
         # Accepted views of equal noise: one measurement, their mean (each flipped into the
         # prediction's hemisphere), of variance r^2 / count.
@@ -101,23 +126,43 @@ def _filter(views: np.ndarray, usable: np.ndarray, fps: float, q: float, r: floa
         k0, k1 = (count > 0) * p00 / s, (count > 0) * p01 / s  # the gain, zero where nothing is accepted
         xq, xv = xq + k0[:, None] * innovation, xv + k1[:, None] * innovation
         p00, p01, p11 = p00 - k0 * p00, p01 - k0 * p01, p11 - k1 * p01
-        posterior.put(t, (xq, xv, p00, p01, p11))
+        self.state = xq, xv, p00, p01, p11
+        return prior, self.state
+
+
+def _filter(views: np.ndarray, usable: np.ndarray, fps: float, q: float, r: float, gate: float, state=None):
+    """The forward pass over views (V, T, J, 4) with usable (V, T, J), from ``state``, the prior
+    of the first frame (None: _start). Returns the priors and posteriors of every frame."""
+    frames, joints = views.shape[1:3]
+    prior, posterior = _Track(frames, joints), _Track(frames, joints)
+    step = _ForwardFilter(fps, q, r, gate, state).step
+    for t in range(frames):
+        before, after = step(views[:, t], usable[:, t])
+        prior.put(t, before)
+        posterior.put(t, after)
     return prior, posterior
 
 
-def _start(views: np.ndarray, usable: np.ndarray, r: float, gate: float):
-    """The prior of the first frame, at rest: the mean of the views where they agree there (or
-    the one view usable there), as certain as one measurement; where they disagree, view A (a
-    dead view A is left within frames: the gate then rejects both views, and the filter restarts
-    at the continuous one); where neither is usable, the identity, vague."""
-    joints = views.shape[2]
-    first, second = views[:, 0]
-    ok_a, ok_b = usable[:, 0]
-    dot = np.sum(first * second, -1)
-    agree = np.sum(first**2, -1) + np.sum(second**2, -1) - 2 * np.abs(dot) <= 2 * (gate * r) ** 2
-    xq = sign_aligned_mean(first, second, ok_a, ok_b & (agree | ~ok_a))
-    p00 = np.where(ok_a | ok_b, r * r, _START_VARIANCE[0])
-    return xq, np.zeros((joints, 4)), p00, np.zeros(joints), np.full(joints, _START_VARIANCE[1])
+def _signed(q: np.ndarray, z: np.ndarray, usable: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+    """One frame's estimate (J, 4) as unit quaternions in the sign of the views (that of the data
+    they measure, which need not be continuous): per joint that of the usable view (z (V, J, 4),
+    usable (V, J)) nearest to it; where no view is usable, that of the previous frame's output."""
+    q = qnormalize(q)
+    dots = np.where(usable, np.einsum("vjc,jc->vj", z, q), 0.0)
+    nearest = np.take_along_axis(dots, np.abs(dots).argmax(0)[None], 0)[0]
+    q = np.where(nearest[:, None] < 0, -q, q)
+    if previous is not None:
+        none = ~usable.any(0)
+        q[none] = np.where(np.sum(q[none] * previous[none], -1, keepdims=True) < 0, -q[none], q[none])
+    return q
+
+
+def _output(q: np.ndarray, views: np.ndarray, usable: np.ndarray) -> np.ndarray:
+    """_signed of every frame of q (T, J, 4)."""
+    out = np.empty_like(q)
+    for t in range(len(q)):
+        out[t] = _signed(q[t], views[:, t], usable[:, t], out[t - 1] if t else None)
+    return out
 
 
 def _prepare(a, b, valid_a, valid_b, norm_tolerance):
@@ -126,27 +171,33 @@ def _prepare(a, b, valid_a, valid_b, norm_tolerance):
     return views, usable
 
 
-def _output(q: np.ndarray, views: np.ndarray, usable: np.ndarray) -> np.ndarray:
-    """Unit quaternions in the sign of the views (that of the data they measure, which need not
-    be continuous): per frame and joint that of the usable view nearest to the estimate; where
-    no view is usable, that of the previous frame."""
-    q = qnormalize(q)
-    dots = np.einsum("vtjc,tjc->vtj", views, q)
-    nearest = np.take_along_axis(np.where(usable, dots, 0.0), np.abs(np.where(usable, dots, 0.0)).argmax(0)[None], 0)[0]
-    q = np.where(nearest[..., None] < 0, -q, q)
-    for t in np.flatnonzero(~usable.any(0).all(1)):  # frames where some joint has no view
-        if t:
-            none = ~usable[:, t].any(0)
-            q[t, none] = np.where(np.sum(q[t, none] * q[t - 1, none], -1, keepdims=True) < 0, -q[t, none], q[t, none])
-    return q
+class KalmanStream:
+    """``kalman_forward`` one frame at a time, for live capture: ``step(a, b, valid_a, valid_b)``
+    takes the views (J, 4) of the next frame and their flags (one per view, or per joint) and
+    returns that frame's estimate (J, 4), the same as ``kalman_forward`` of the whole motion gives."""
+
+    def __init__(self, fps: float, q: float, r: float, gate: float, norm_tolerance: float | None = None):
+        self.filter = _ForwardFilter(fps, q, r, gate)
+        self.norm_tolerance, self.previous = norm_tolerance, None
+
+    def step(self, a: np.ndarray, b: np.ndarray, valid_a, valid_b) -> np.ndarray:
+        return self.step_usable(*_prepare(a, b, valid_a, valid_b, self.norm_tolerance))
+
+    def step_usable(self, views: np.ndarray, usable: np.ndarray) -> np.ndarray:
+        """``step`` from the frame's views (V, J, 4) and the cells they may measure (V, J)."""
+        _, posterior = self.filter.step(views, usable)
+        self.previous = _signed(posterior[0], views, usable, self.previous)
+        return self.previous
 
 
 def kalman_forward(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: np.ndarray, fps: float,
                    q: float, r: float, gate: float, norm_tolerance: float | None = None) -> np.ndarray:
     """Causal: each frame's estimate uses that frame and earlier ones only."""
     views, usable = _prepare(a, b, valid_a, valid_b, norm_tolerance)
-    _, posterior = _filter(views, usable, fps, q, r, gate, _start(views, usable, r, gate))
-    return _output(posterior.q, views, usable)
+    stream, out = KalmanStream(fps, q, r, gate), np.empty(views.shape[1:])
+    for t in range(len(out)):
+        out[t] = stream.step_usable(views[:, t], usable[:, t])
+    return out
 
 
 def kalman_rts(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: np.ndarray, fps: float,
@@ -156,7 +207,7 @@ def kalman_rts(a: np.ndarray, b: np.ndarray, valid_a: np.ndarray, valid_b: np.nd
     the first frame, so that the gate is settled from the first frame on."""
     views, usable = _prepare(a, b, valid_a, valid_b, norm_tolerance)
     backward = views[:, ::-1], usable[:, ::-1]
-    prior, _ = _filter(*backward, fps, q, r, gate, _start(*backward, r, gate))
+    prior, _ = _filter(*backward, fps, q, r, gate)
     prior, post = _filter(views, usable, fps, q, r, gate, prior.get(-1, reverse=True))
     dt = 1.0 / fps
     sq, sv = post.q.copy(), post.v.copy()

@@ -20,7 +20,9 @@ COLUMNS = (*SMOOTHER_METRICS, "view_mean_l1")
 LEGEND = ("Smoother metrics on the test split: unprefixed under the paper's noise, `realistic_*` under "
           "`evaluation.realistic_noise`; `view_mean_l1` is the views' plain mean (no model); "
           "`dead_noise_ratio`, `dead_missing_ratio`: the model's L1 over view A's own when view B is pure "
-          "noise or missing (paper noise; the target is at most 1.1).")
+          "noise or missing (paper noise; the target is at most 1.1). Predictor metrics: `euler_<ms>ms`, the "
+          "Euler-angle error of the Martinez et al. protocol averaged over the test subject's actions. "
+          "`train_steps`, `train_minutes`: what each job's training took.")
 FIGURE_METRIC = {"smoother": "l1", "predictor": "euler_400ms"}
 BASELINE = {"smoother": ("view_mean_l1", "view mean (no model)")}
 NOT_ON_X = ("seed", "model.cell", "task")
@@ -78,7 +80,7 @@ def _value_key(key: str, value: str, order: dict[str, list[str]]):
 
 
 def _column_key(metric: str):
-    form = 1 if metric.startswith(REALISTIC) else 2 if metric.startswith("dead_") else 0
+    form = 1 if metric.startswith(REALISTIC) else 2 if metric.startswith("dead_") else 3 if metric.startswith("train_") else 0
     base = metric.removeprefix(REALISTIC)
     digits = "".join(c for c in base if c.isdigit())  # euler_80ms before euler_160ms
     return form, COLUMNS.index(base) if base in COLUMNS else len(COLUMNS), int(digits or 0), base
@@ -113,7 +115,7 @@ def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str,
     lines = [f"# Ablation: sweep `{sweep}`\n", *header,
              f"Swept: {', '.join(keys) or 'nothing'}. Seeds per configuration: {', '.join(map(str, seeds)) or '0'}"
              + (" (cells: mean ± sample standard deviation over seeds)." if seeds and max(seeds) > 1 else "."), "",
-             *([LEGEND, ""] if any(m.startswith(REALISTIC) for m in metrics) else []),
+             LEGEND, "",
              "| task | " + " | ".join(config_keys + ["seeds"] + metrics) + " |",
              "|" + "---|" * (len(config_keys) + 2 + len(metrics))]
     for (task, *values), members in groups.items():

@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import torch
 from torch import nn
 
-from motionrnn.baselines.kalman import kalman_rts
+from motionrnn.baselines.kalman import KalmanStream, kalman_rts
 from motionrnn.geometry.torch_quaternion import qnormalize, sign_aligned_mean, sign_free_l1
 from motionrnn.models.network import RecurrentEncoderDecoder
 
 FUSIONS = ("none", "mean", "gate")
-# A classical estimate the offline model starts from: an input, and a candidate of the gate.
-BASES = ("none", "kalman_rts")
+# A classical estimate the model starts from: an input, and a candidate of the gate, once per
+# parameter set (e.g. one tuned for rotations and one for positions: the gate picks per joint).
+# kalman_rts (offline) smooths whole sequences; kalman_forward is causal and streams.
+BASES = ("none", "kalman_rts", "kalman_forward")
 # The causal default: view A and view B at this frame and at the previous one. The previous frames
 # let a causal model bridge a frame that is lost in both views without feeding back its output.
 CAUSAL_TAPS = (0, -1)
@@ -42,18 +46,27 @@ def reliability_features(view_a, view_b, valid_a, valid_b, previous) -> torch.Te
 
 
 @torch.no_grad()
-def base_estimate(view_a, view_b, valid_a, valid_b, fps: float, params: dict) -> torch.Tensor:
-    """The robust two-view RTS smoother (baselines.kalman) of every sequence of a batch (B, T, J, 4),
-    run once over all of them: the batch's sequences become joints of one (T, B * J) problem."""
+def base_estimate(view_a, view_b, valid_a, valid_b, fps: float, method: str, params: dict,
+                  stream: KalmanStream | None = None) -> tuple[torch.Tensor, KalmanStream | None]:
+    """A robust two-view Kalman estimate (baselines.kalman: ``method`` kalman_rts or kalman_forward)
+    of every sequence of a batch (B, T, J, 4), run once over all of them: the batch's sequences
+    become joints of one (T, B * J) problem. kalman_forward continues ``stream`` (the previous
+    chunk's, or a new one) and returns it, for the next chunk."""
     batch, time, joints = view_a.shape[:3]
 
     def as_columns(x):  # (B, T, J, ...) -> (T, B * J, ...)
         return x.detach().double().cpu().numpy().swapaxes(0, 1).reshape((time, batch * joints) + x.shape[3:])
 
+    a, b = as_columns(view_a), as_columns(view_b)
     masks = [np.repeat(v.detach().cpu().numpy().T, joints, axis=1) for v in (valid_a, valid_b)]
-    out = kalman_rts(as_columns(view_a), as_columns(view_b), masks[0], masks[1], fps, **params)
+    if method == "kalman_rts":
+        out = kalman_rts(a, b, masks[0], masks[1], fps, **params)
+    else:
+        # a copy: a state passed twice must give the same result twice
+        stream = copy.deepcopy(stream) if stream is not None else KalmanStream(fps, **params)
+        out = np.stack([stream.step(*frame) for frame in zip(a, b, *masks)])
     out = out.reshape(time, batch, joints, 4).swapaxes(0, 1)
-    return torch.as_tensor(np.ascontiguousarray(out), dtype=view_a.dtype, device=view_a.device)
+    return torch.as_tensor(np.ascontiguousarray(out), dtype=view_a.dtype, device=view_a.device), stream
 
 
 def _tapped(x: torch.Tensor, history: torch.Tensor, taps: tuple[int, ...], pad_value) -> torch.Tensor:
@@ -81,27 +94,37 @@ class Smoother(nn.Module):
       correction can then remove what no average removes. The estimate takes the sign of the
       candidate it trusts most: a view's own sign, never one borrowed from a lost-tracking spike.
 
-    ``base`` (offline only): a classical estimate of the whole sequence (the robust RTS smoother of
-    both views, ``base_params`` and ``fps`` its settings) is fed as an input and is one more
-    candidate of the gate, which starts out trusting it: the model starts where the filter is.
+    ``base``: classical estimates (the robust Kalman filter of both views, once per parameter set
+    of ``base_params``, at ``fps``: its RTS smoother of the whole sequence for an offline model,
+    the causal filter for a causal one) are fed as inputs and are more candidates of the gate,
+    which starts out trusting them alike: the model starts at their mean (the filter itself, for
+    one set) and learns where one set (less or more smoothing) does better than another.
 
     ``bidirectional`` reads whole windows both ways and may use future taps (offline only). The
     causal model (taps <= 0) runs online, one frame or chunk at a time: the returned state carries
-    the recurrent state and the last input frames, so that chunked and whole-motion results agree.
+    the recurrent state, the last input frames and the causal base's filters, so that chunked and
+    whole-motion results agree.
     """
 
     def __init__(self, joints: int, hidden_size: int, num_layers: int = 2, cell: str = "lstm",
                  fusion: str = "gate", features: bool = True, bidirectional: bool = False, use_masks: bool = False,
-                 taps: tuple[int, ...] = CAUSAL_TAPS, base: str = "none", base_params: dict | None = None,
+                 taps: tuple[int, ...] = CAUSAL_TAPS, base: str = "none", base_params: list[dict] | None = None,
                  fps: float | None = None):
         super().__init__()
         if fusion not in FUSIONS:
             raise ValueError(f"fusion must be one of {FUSIONS}, got {fusion!r}")
         if base not in BASES:
             raise ValueError(f"base must be one of {BASES}, got {base!r}")
-        if base != "none" and not (bidirectional and fps and fusion == "gate"):
-            raise ValueError(f"base {base!r} smooths whole sequences: it needs a bidirectional gate model and fps")
-        self.base, self.base_params, self.fps = base, dict(base_params or {}), fps
+        if base == "kalman_rts" and not bidirectional:
+            raise ValueError("base 'kalman_rts' smooths whole sequences: only a bidirectional (offline) model may use it")
+        if base != "none" and not (fps and fusion == "gate"):
+            raise ValueError(f"base {base!r} needs a gate model (fusion: gate) and fps")
+        if not isinstance(base_params, (list, tuple, type(None))) or not all(isinstance(p, dict) for p in base_params or []):
+            raise ValueError(f"base_params must be a list of parameter sets (mappings), got {base_params!r}")
+        self.base_params = [dict(p) for p in base_params or []] if base != "none" else []
+        if base != "none" and not self.base_params:
+            raise ValueError(f"base {base!r} needs base_params: a list of its parameter sets")
+        self.base, self.fps = base, fps
         taps = tuple(int(d) for d in taps)
         if not taps or 0 not in taps or len(set(taps)) != len(taps):
             raise ValueError(f"taps must be distinct frame offsets including 0, got {list(taps)}")
@@ -111,8 +134,8 @@ class Smoother(nn.Module):
         self.use_masks, self.bidirectional = use_masks, bidirectional
         self.history = max(1, -min(taps))  # input frames a stream carries into its next chunk
         inputs = 8 * joints + (2 if use_masks else 0) + (5 * joints if features else 0)
-        inputs += 6 * joints if base != "none" else 0  # the base, and each view's distance from it
-        candidates = 2 * len(taps) + (base != "none")
+        inputs += 6 * joints * len(self.base_params)  # each base, and each view's distance from it
+        candidates = 2 * len(taps) + len(self.base_params)
         self.gate_size = candidates * joints if fusion == "gate" else 0
         self.net = RecurrentEncoderDecoder(inputs, 4 * joints + self.gate_size, hidden_size, num_layers, cell,
                                            bidirectional)
@@ -124,7 +147,9 @@ class Smoother(nn.Module):
                     logits = self.net.decoder.bias.view(-1)[4 * joints :].view(joints, candidates)
                     view_logits = logits[:, : 2 * len(taps)].view(joints, len(taps), 2)
                     view_logits[:, [k for k, d in enumerate(taps) if d != 0]] = -3.0
-                    logits[:, 2 * len(taps) :] = 8.0  # the base: all but 0.1% of the weight (Adam still moves the rest)
+                    # The bases share all but 0.1% of the weight (Adam still moves the rest) equally:
+                    # the gate's gradient between them is largest there, so it can learn to choose.
+                    logits[:, 2 * len(taps) :] = 8.0
                 if base != "none":  # no correction yet: the model starts at the classical estimate
                     self.net.decoder.weight[: 4 * joints].zero_()
 
@@ -133,34 +158,36 @@ class Smoother(nn.Module):
         batch, time = view_a.shape[:2]
         inputs = (view_a, view_b, valid_a, valid_b)
         if state is None:  # nothing before the first frame: invalid padding, and no jump at frame 0
-            rnn_state = None
+            rnn_state, streams = None, [None] * len(self.base_params)
             history = tuple(torch.zeros((batch, self.history) + x.shape[2:], dtype=x.dtype, device=x.device)
                             for x in inputs)
             previous = tuple(_shifted(x, None) for x in inputs)
         else:
-            rnn_state, history = state
+            rnn_state, history, streams = state
             previous = tuple(_shifted(x, h[:, -1:]) for x, h in zip(inputs, history))
         parts = [view_a.reshape(batch, time, -1), view_b.reshape(batch, time, -1)]
         if self.use_masks:
             parts += [valid_a[..., None].to(view_a.dtype), valid_b[..., None].to(view_a.dtype)]
         if self.features:
             parts.append(reliability_features(*inputs, previous).reshape(batch, time, -1))
-        base = None
-        if self.base != "none":
-            base = base_estimate(*inputs, self.fps, self.base_params)
+        bases, streams = [], list(streams)
+        for k, params in enumerate(self.base_params):
+            base, streams[k] = base_estimate(*inputs, self.fps, self.base, params, streams[k])
+            bases.append(base)
             parts += [base.reshape(batch, time, -1), sign_free_l1(qnormalize(view_a), base),
                       sign_free_l1(qnormalize(view_b), base)]
         out, rnn_state = self.net(torch.cat(parts, dim=-1), rnn_state)
-        state = (rnn_state, tuple(torch.cat([h, x], dim=1)[:, -self.history:] for x, h in zip(inputs, history)))
+        state = (rnn_state, tuple(torch.cat([h, x], dim=1)[:, -self.history:] for x, h in zip(inputs, history)),
+                 streams)
         correction = out[..., : 4 * self.joints].reshape(batch, time, self.joints, 4)
         if self.fusion == "none":
             return correction, state
         if self.fusion == "mean":
             return qnormalize(correction + sign_aligned_mean(view_a, view_b, valid_a, valid_b)), state
         logits = out[..., 4 * self.joints :].reshape(batch, time, self.joints, -1)
-        return self._gate(inputs, history, logits, correction, base), state
+        return self._gate(inputs, history, logits, correction, bases), state
 
-    def _gate(self, inputs, history, logits, correction, base=None):
+    def _gate(self, inputs, history, logits, correction, bases=()):
         view_a, view_b, valid_a, valid_b = inputs
         hist_a, hist_b, hist_va, hist_vb = history
         hist_a, hist_b = qnormalize(hist_a), qnormalize(hist_b)
@@ -170,9 +197,9 @@ class Smoother(nn.Module):
         candidates = torch.stack([cand_a, cand_b], dim=3).flatten(2, 3).transpose(2, 3)
         held_a, held_b = _tapped(valid_a, hist_va, self.taps, False), _tapped(valid_b, hist_vb, self.taps, False)
         held = torch.stack([held_a, held_b], dim=3).flatten(2, 3)                     # (B, T, 2 * taps)
-        if base is not None:
-            candidates = torch.cat([candidates, base[..., None, :]], dim=-2)
-            held = torch.cat([held, torch.ones_like(held[..., :1])], dim=-1)
+        if bases:
+            candidates = torch.cat([candidates] + [base[..., None, :] for base in bases], dim=-2)
+            held = torch.cat([held, torch.ones_like(held[..., :1]).expand(-1, -1, len(bases))], dim=-1)
         logits = logits.masked_fill(~held[:, :, None, :], -1e4)
         weights = torch.softmax(logits, dim=-1)                                      # (B, T, J, C)
         trusted = torch.gather(candidates, -2, weights.argmax(-1)[..., None, None].expand(-1, -1, -1, 1, 4))

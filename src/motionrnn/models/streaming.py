@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
+from motionrnn.baselines.kalman import KalmanStream
 from motionrnn.models.smoother import Smoother
 
 EPS = 1e-8      # the clamp of qnormalize
@@ -116,7 +117,7 @@ class StreamingSmoother:
     contiguous rows), and the first layer's columns and the decoder's rows are permuted to match."""
 
     def __init__(self, model: Smoother):
-        if model.bidirectional or max(model.taps) > 0 or model.base != "none":
+        if model.bidirectional or max(model.taps) > 0 or model.base == "kalman_rts":
             raise ValueError("a bidirectional smoother, or one with future taps or a whole-sequence base, "
                              "cannot run frame by frame")
         rnn = model.net.rnn
@@ -138,10 +139,18 @@ class StreamingSmoother:
         cue = 8 * joints + (2 if self.use_masks else 0)
         self.masks = b[8 * joints : cue]
         if self.features:  # cue-major: [norm error A, B, jump A, B, disagreement] x J
-            columns[cue:] = cue + (5 * np.arange(joints)[None, :] + np.arange(5)[:, None]).ravel()
+            columns[cue : cue + 5 * joints] = cue + (5 * np.arange(joints)[None, :] + np.arange(5)[:, None]).ravel()
             self.norm_error = b[cue : cue + 2 * joints].reshape(2, joints)
             self.pair_cues = b[cue + 2 * joints : cue + 5 * joints].reshape(3, joints)  # jumps A, B; disagreement
             self.jump, self.disagreement = self.pair_cues[:2], self.pair_cues[2]
+        # Each causal base as the module reads it: the estimate (J, 4), then its sign-free L1
+        # distance from each unit view (2, J); the filters run in float64, as the module's.
+        self.fps, self.base_params = model.fps, model.base_params
+        start, self.base_inputs, self.base_distances = cue + (5 * joints if self.features else 0), [], []
+        for _ in self.base_params:
+            self.base_inputs.append(b[start : start + 4 * joints].reshape(joints, 4))
+            self.base_distances.append(b[start + 4 * joints : start + 6 * joints].reshape(2, joints))
+            start += 6 * joints
         self.layers = []
         for layer in range(layers):
             first, last = layer == 0, layer == layers - 1
@@ -161,7 +170,7 @@ class StreamingSmoother:
         self.h0 = params["h0"][:, 0].astype(self.dtype)
         self.c0 = params["c0"][:, 0].astype(self.dtype) if "c0" in params else [None] * layers
         # The decoder reads [h_L, 1]; the correction comes out (4, J), the gate logits (C, J).
-        candidates = 2 * len(self.taps)
+        candidates = 2 * len(self.taps) + len(self.base_params)
         rows = np.arange(params["decoder.weight"].shape[0])
         rows[: 4 * joints] = (4 * np.arange(joints)[None, :] + np.arange(4)[:, None]).ravel()
         if self.fusion == "gate":
@@ -177,8 +186,9 @@ class StreamingSmoother:
         self.slots = model.history + 1
         self.units = np.zeros((4, self.slots, 2, joints), self.dtype)
         self.candidate_slots = [np.array([(phase + d) % self.slots for d in self.taps]) for phase in range(self.slots)]
-        self.tapped = np.zeros((4, len(self.taps), 2, joints), self.dtype)
-        self.candidates = self.tapped.reshape(4, candidates, joints)
+        self.candidates = np.zeros((4, candidates, joints), self.dtype)  # the tapped views, then the bases
+        self.tapped = self.candidates[:, : 2 * len(self.taps)].reshape(4, len(self.taps), 2, joints)
+        self.bases = self.candidates[:, 2 * len(self.taps) :]
         self.arange = np.arange(joints)
         d = self.dtype
         self.sq2, self.norm2 = np.zeros((4, 2, joints), d), np.zeros((2, joints), d)
@@ -196,6 +206,7 @@ class StreamingSmoother:
             layer.reset(h0, c0)
         self.units[:] = 0.0
         self.valid = [(False, False)] * self.slots
+        self.streams = [KalmanStream(self.fps, **params) for params in self.base_params]
         self.frame = 0
 
     def step(self, view_a: np.ndarray, view_b: np.ndarray, valid_a: bool, valid_b: bool,
@@ -219,6 +230,8 @@ class StreamingSmoother:
         if self.use_masks:
             self.masks[0], self.masks[1] = valid_a, valid_b
         self.valid[slot] = (valid_a, valid_b)
+        for k, stream in enumerate(self.streams):
+            self._base(k, stream.step(view_a, view_b, valid_a, valid_b), slot)
         for layer in self.layers:
             layer.step()
         np.dot(self.decoder, self.decoder_input, out=self.decoded)
@@ -264,6 +277,21 @@ class StreamingSmoother:
             self.jump[1] = 1.0
         if not (valid_a and valid_b):
             self.disagreement[:] = 1.0
+
+    def _base(self, k, estimate, slot):
+        """Base k's estimate of this frame (J, 4): an input, its distances from the unit views,
+        and a gate candidate."""
+        np.copyto(self.base_inputs[k], estimate)
+        base, units, diff = self.bases[:, k], self.units[:, slot], self.pair_diff[:, :2]
+        np.copyto(base, estimate.T)
+        distance, other = self.base_distances[k], self.pair_other[:2]
+        np.subtract(units, base[:, None], out=diff)
+        np.abs(diff, out=diff)
+        np.add.reduce(diff, axis=0, out=distance)
+        np.add(units, base[:, None], out=diff)
+        np.abs(diff, out=diff)
+        np.add.reduce(diff, axis=0, out=other)
+        np.minimum(distance, other, out=distance)
 
     def _mean(self, valid_a, valid_b, out):
         """qnormalize(correction + sign_aligned_mean(views)) of this frame."""

@@ -1,4 +1,7 @@
-"""DVC stages `train_predictor` and `train_smoother`: `python -m motionrnn.stages.train TASK`."""
+"""DVC stages `train_predictor`, `train_predictor_gru`, `train_smoother` and `train_smoother_online`:
+`python -m motionrnn.stages.train TASK [--name NAME] [KEY=VALUE ...]`. The model goes to
+paths.models/NAME and its report to reports/train/NAME.json (NAME: the task by default); each
+KEY=VALUE changes one key of params.yaml for this training only (e.g. model.cell=gru)."""
 
 from __future__ import annotations
 
@@ -9,7 +12,7 @@ from pathlib import Path
 
 import torch
 
-from motionrnn.config import load_params
+from motionrnn.config import load_params, with_overrides
 from motionrnn.io.files import write_text
 from motionrnn.settings import TASKS, parse
 from motionrnn.stages import run_stage
@@ -23,10 +26,13 @@ SKIPPED = "pipeline.predictor is false"
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("task", choices=TASKS)
-    args = parser.parse_args()
-    settings = parse(load_params())
-    models = Path(settings.paths.models) / args.task
-    report = Path(settings.paths.reports) / "train" / f"{args.task}.json"
+    parser.add_argument("--name", help="the model's folder under paths.models and its report's name (default: TASK)")
+    parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="params.yaml keys changed for this run")
+    args = parser.parse_intermixed_args()
+    settings = parse(with_overrides(load_params(), args.overrides))
+    name = args.name or args.task
+    models = Path(settings.paths.models) / name
+    report = Path(settings.paths.reports) / "train" / f"{name}.json"
     if args.task == "predictor" and not settings.pipeline.predictor:
         # DVC's outputs exist (the folder as it was, possibly empty) and the report says why
         models.mkdir(parents=True, exist_ok=True)
