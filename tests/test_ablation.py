@@ -142,3 +142,18 @@ def test_predictor_design_rows_each_change_one_key_of_the_default():
     for variant in variants[1:]:
         changed = [k for k, v in row(variant).items() if v != default[k]]
         assert len(changed) == 1, f"{variant} changes {changed}"
+
+
+def test_prediction_cells_are_mean_and_spread_over_jobs():
+    from motionrnn.evaluation.ablation import prediction_cells
+
+    def job(walking, other):
+        metrics = {f"test_euler/lstm/walking/{ms}": walking * k for k, ms in enumerate(("80", "160", "320", "400"), 1)}
+        metrics.update({f"test_euler/lstm/posing/{ms}": other for ms in ("80", "160", "320", "400")})
+        metrics["test_euler/zero_velocity/walking/80"] = 99.0  # another method: ignored
+        return metrics
+
+    text = prediction_cells([job(0.2, 1.0), job(0.4, 1.0)], "lstm", ["# t"])
+    assert "| walking | 0.300 ± 0.141 | 0.600 ± 0.283 | 0.900 ± 0.424 | 1.200 ± 0.566 |" in text
+    assert "eating" not in text  # no job evaluated it
+    assert "| average of 2 actions | 0.650 ± 0.071 |" in text

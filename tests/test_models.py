@@ -224,7 +224,7 @@ def test_base_model_starts_at_the_rts_estimate_and_the_base_is_batched(rng):
     valid = torch.ones(2, 40, dtype=torch.bool)
     valid[1, 10:15] = False
     params = {"q": 10.0, "r": 0.01, "gate": 3.0}
-    batched, _ = base_estimate(a, b, valid, valid, 25.0, "kalman_rts", params)
+    (batched,), _ = base_estimate(a, b, valid, valid, 25.0, "kalman_rts", [params])
     single = kalman_rts(a[1].numpy(), b[1].numpy(), valid[1].numpy(), valid[1].numpy(), 25.0, **params)
     assert np.allclose(batched[1].numpy(), single, atol=1e-9)
     with pytest.raises(ValueError, match="bidirectional"):
@@ -232,7 +232,8 @@ def test_base_model_starts_at_the_rts_estimate_and_the_base_is_batched(rng):
     other = {"q": 1000.0, "r": 0.05, "gate": 5.0}
     with pytest.raises(ValueError, match="base_params"):
         Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, base="kalman_rts", fps=25.0)
-    second, _ = base_estimate(a, b, valid, valid, 25.0, "kalman_rts", other)
+    (first, second), _ = base_estimate(a, b, valid, valid, 25.0, "kalman_rts", [params, other])
+    assert torch.equal(first, batched)  # stacked sets filter as they do alone
     for sets, start in (([params], batched), ([params, other], TQ.qnormalize(batched + second))):
         model = Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, base="kalman_rts",
                          base_params=sets, fps=25.0).double()

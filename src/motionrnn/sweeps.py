@@ -26,11 +26,13 @@ PARENT_RUN_FILE = "mlflow_parent_run_id"  # in the sweep folder: how jobs, where
 
 def job_config(cfg: dict, job_dir: Path) -> dict:
     """``cfg`` with the job's noisy views, models and reports in ``job_dir``; the resampled store
-    and the splits stay the pipeline's, so every job of a sweep is tested on the same motions."""
+    and the splits stay the pipeline's, so every job of a sweep is tested on the same motions. A
+    job trains one predictor (models/predictor), so that is the one its evaluation measures."""
     cfg = copy.deepcopy(cfg)
     job_dir = Path(job_dir)
     cfg["paths"] = dict(get(cfg, "paths"), noisy=str(job_dir / "data" / "noisy"), models=str(job_dir / "models"),
                         reports=str(job_dir / "reports"))
+    cfg["evaluation"] = dict(get(cfg, "evaluation"), predictors=["predictor"])
     return cfg
 
 

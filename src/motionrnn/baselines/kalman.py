@@ -13,6 +13,9 @@ gate after a long gap. A joint whose measurements are all rejected for ``_PATIEN
 row while a view moves continuously (less than ``_MAX_SPEED`` from its previous frame: lost
 tracking and dead views jump at random) has lost track, e.g. after a motion faster than the
 model: it restarts at the continuous measurement nearest to its prediction.
+
+``q``, ``r``, ``gate`` and ``norm_tolerance`` are numbers, or arrays of one value per joint: one
+run then filters several parameter sets at once (the joints repeated once per set).
 """
 
 from __future__ import annotations
@@ -115,7 +118,7 @@ class _ForwardFilter:
             nearest = np.argmin(np.where(continuous, distance2, np.inf), axis=0)[lost]
             xq, xv, p00, p01, p11 = xq.copy(), xv.copy(), p00.copy(), p01.copy(), p11.copy()
             xq[lost] = z[nearest, lost] * np.where(dot[nearest, lost] < 0, -1.0, 1.0)[:, None]
-            xv[lost], p00[lost], p01[lost], p11[lost] = 0.0, r2, 0.0, _START_VARIANCE[1]
+            xv[lost], p00[lost], p01[lost], p11[lost] = 0.0, np.broadcast_to(r2, lost.shape)[lost], 0.0, _START_VARIANCE[1]
             count[lost], self.misses[lost] = 0, 0
             accept[:, lost] = False
         # Accepted views of equal noise: one measurement, their mean (each flipped into the

@@ -103,6 +103,42 @@ def mean_spread(values: list[float]) -> tuple[float, float]:
     return float(np.mean(values)), float(np.std(values, ddof=1)) if len(values) > 1 else 0.0
 
 
+# The cells of the paper's Table 3: the actions and horizons (ms) it reports.
+TABLE3_ACTIONS = ("walking", "eating", "smoking", "discussion")
+TABLE3_MS = ("80", "160", "320", "400")
+
+
+def prediction_cells(per_job: list[dict[str, float]], cell: str, header: list[str]) -> str:
+    """Table 3's cells over the jobs of a predictor sweep (e.g. seeds of one design): per action
+    and horizon the mean ± sample standard deviation of the ``cell`` model's Euler error, from each
+    job's logged ``test_euler/<cell>/<action>/<ms>`` metrics; then the same for each job's average
+    over every action it evaluated. Actions no job evaluated are left out."""
+    def errors(metrics, action, ms):
+        return metrics.get(f"test_euler/{cell}/{action}/{ms}")
+
+    def cell_text(values):
+        mean, spread = mean_spread(values)
+        return f"{mean:.3f} ± {spread:.3f}"
+
+    lines = [*header, "", f"| action ({len(per_job)} jobs) | " + " | ".join(f"{ms} ms" for ms in TABLE3_MS) + " |",
+             "|---|" + "---|" * len(TABLE3_MS)]
+    for action in TABLE3_ACTIONS:
+        values = [[errors(m, action, ms) for m in per_job] for ms in TABLE3_MS]
+        if all(v is not None for row in values for v in row):
+            lines.append(f"| {action} | " + " | ".join(cell_text(row) for row in values) + " |")
+    averages, counts = [], set()
+    for ms in TABLE3_MS:
+        row = []
+        for metrics in per_job:
+            found = [v for k, v in metrics.items() if k.startswith(f"test_euler/{cell}/") and k.endswith(f"/{ms}")]
+            counts.add(len(found))
+            row.append(float(np.mean(found)))
+        averages.append(row)
+    lines.append(f"| average of {'/'.join(map(str, sorted(counts)))} actions | "
+                 + " | ".join(cell_text(row) for row in averages) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str,
                     order: dict[str, list[str]] | None = None) -> str:
     """The report: ``header`` lines, the table (rows in the sweep's ``order``, see

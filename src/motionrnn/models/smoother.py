@@ -45,28 +45,44 @@ def reliability_features(view_a, view_b, valid_a, valid_b, previous) -> torch.Te
     return torch.stack([torch.where(h[..., None], f, torch.ones_like(f)) for f, h in zip(features, held)], dim=-1)
 
 
-@torch.no_grad()
-def base_estimate(view_a, view_b, valid_a, valid_b, fps: float, method: str, params: dict,
-                  stream: KalmanStream | None = None) -> tuple[torch.Tensor, KalmanStream | None]:
-    """A robust two-view Kalman estimate (baselines.kalman: ``method`` kalman_rts or kalman_forward)
-    of every sequence of a batch (B, T, J, 4), run once over all of them: the batch's sequences
-    become joints of one (T, B * J) problem. kalman_forward continues ``stream`` (the previous
-    chunk's, or a new one) and returns it, for the next chunk."""
-    batch, time, joints = view_a.shape[:3]
+BASE_KEYS = ("q", "r", "gate", "norm_tolerance")  # a parameter set of baselines.kalman
 
-    def as_columns(x):  # (B, T, J, ...) -> (T, B * J, ...)
-        return x.detach().double().cpu().numpy().swapaxes(0, 1).reshape((time, batch * joints) + x.shape[3:])
+
+def stacked_base_params(sets: list[dict], columns: int) -> dict:
+    """Several Kalman parameter sets as one, of per-column arrays: ``columns`` columns per set, set
+    after set (a missing or null norm_tolerance checks no norm: an infinite tolerance)."""
+    def values(key, default=None):
+        return np.repeat([np.inf if p.get(key, default) is None else float(p[key]) for p in sets], columns)
+
+    return {"q": values("q"), "r": values("r"), "gate": values("gate"), "norm_tolerance": values("norm_tolerance")}
+
+
+@torch.no_grad()
+def base_estimate(view_a, view_b, valid_a, valid_b, fps: float, method: str, sets: list[dict],
+                  stream: KalmanStream | None = None) -> tuple[list[torch.Tensor], KalmanStream | None]:
+    """A robust two-view Kalman estimate (baselines.kalman: ``method`` kalman_rts or kalman_forward)
+    of every sequence of a batch (B, T, J, 4) for each parameter set of ``sets``, run once over all
+    of them: the batch's sequences, once per set, become joints of one (T, S * B * J) problem.
+    kalman_forward continues ``stream`` (the previous chunk's, or a new one) and returns it, for
+    the next chunk."""
+    batch, time, joints = view_a.shape[:3]
+    repeats = len(sets)
+
+    def as_columns(x):  # (B, T, J, ...) -> (T, S * B * J, ...)
+        x = x.detach().double().cpu().numpy().swapaxes(0, 1).reshape((time, batch * joints) + x.shape[3:])
+        return np.concatenate([x] * repeats, axis=1)
 
     a, b = as_columns(view_a), as_columns(view_b)
-    masks = [np.repeat(v.detach().cpu().numpy().T, joints, axis=1) for v in (valid_a, valid_b)]
+    masks = [np.tile(np.repeat(v.detach().cpu().numpy().T, joints, axis=1), (1, repeats)) for v in (valid_a, valid_b)]
+    params = stacked_base_params(sets, batch * joints)
     if method == "kalman_rts":
         out = kalman_rts(a, b, masks[0], masks[1], fps, **params)
     else:
         # a copy: a state passed twice must give the same result twice
         stream = copy.deepcopy(stream) if stream is not None else KalmanStream(fps, **params)
         out = np.stack([stream.step(*frame) for frame in zip(a, b, *masks)])
-    out = out.reshape(time, batch, joints, 4).swapaxes(0, 1)
-    return torch.as_tensor(np.ascontiguousarray(out), dtype=view_a.dtype, device=view_a.device), stream
+    out = np.ascontiguousarray(out.reshape(time, repeats, batch, joints, 4).transpose(1, 2, 0, 3, 4))
+    return [torch.as_tensor(x, dtype=view_a.dtype, device=view_a.device) for x in out], stream
 
 
 def _tapped(x: torch.Tensor, history: torch.Tensor, taps: tuple[int, ...], pad_value) -> torch.Tensor:
@@ -124,6 +140,10 @@ class Smoother(nn.Module):
         self.base_params = [dict(p) for p in base_params or []] if base != "none" else []
         if base != "none" and not self.base_params:
             raise ValueError(f"base {base!r} needs base_params: a list of its parameter sets")
+        for params in self.base_params:
+            if not {"q", "r", "gate"} <= set(params) <= set(BASE_KEYS):
+                raise ValueError(f"a base parameter set has the keys {sorted(BASE_KEYS)} (norm_tolerance optional), "
+                                 f"got {params}")
         self.base, self.fps = base, fps
         taps = tuple(int(d) for d in taps)
         if not taps or 0 not in taps or len(set(taps)) != len(taps):
@@ -158,27 +178,27 @@ class Smoother(nn.Module):
         batch, time = view_a.shape[:2]
         inputs = (view_a, view_b, valid_a, valid_b)
         if state is None:  # nothing before the first frame: invalid padding, and no jump at frame 0
-            rnn_state, streams = None, [None] * len(self.base_params)
+            rnn_state, stream = None, None
             history = tuple(torch.zeros((batch, self.history) + x.shape[2:], dtype=x.dtype, device=x.device)
                             for x in inputs)
             previous = tuple(_shifted(x, None) for x in inputs)
         else:
-            rnn_state, history, streams = state
+            rnn_state, history, stream = state
             previous = tuple(_shifted(x, h[:, -1:]) for x, h in zip(inputs, history))
         parts = [view_a.reshape(batch, time, -1), view_b.reshape(batch, time, -1)]
         if self.use_masks:
             parts += [valid_a[..., None].to(view_a.dtype), valid_b[..., None].to(view_a.dtype)]
         if self.features:
             parts.append(reliability_features(*inputs, previous).reshape(batch, time, -1))
-        bases, streams = [], list(streams)
-        for k, params in enumerate(self.base_params):
-            base, streams[k] = base_estimate(*inputs, self.fps, self.base, params, streams[k])
-            bases.append(base)
+        bases = []
+        if self.base_params:
+            bases, stream = base_estimate(*inputs, self.fps, self.base, self.base_params, stream)
+        for base in bases:
             parts += [base.reshape(batch, time, -1), sign_free_l1(qnormalize(view_a), base),
                       sign_free_l1(qnormalize(view_b), base)]
         out, rnn_state = self.net(torch.cat(parts, dim=-1), rnn_state)
         state = (rnn_state, tuple(torch.cat([h, x], dim=1)[:, -self.history:] for x, h in zip(inputs, history)),
-                 streams)
+                 stream)
         correction = out[..., : 4 * self.joints].reshape(batch, time, self.joints, 4)
         if self.fusion == "none":
             return correction, state

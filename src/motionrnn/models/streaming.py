@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from motionrnn.baselines.kalman import KalmanStream
-from motionrnn.models.smoother import Smoother
+from motionrnn.models.smoother import Smoother, stacked_base_params
 
 EPS = 1e-8      # the clamp of qnormalize
 MASKED = -1e4   # the logit of a candidate frame that a view does not hold (Smoother._gate)
@@ -206,7 +206,8 @@ class StreamingSmoother:
             layer.reset(h0, c0)
         self.units[:] = 0.0
         self.valid = [(False, False)] * self.slots
-        self.streams = [KalmanStream(self.fps, **params) for params in self.base_params]
+        # one filter for every base: the joints repeated once per parameter set
+        self.stream = KalmanStream(self.fps, **stacked_base_params(self.base_params, self.joints)) if self.base_params else None
         self.frame = 0
 
     def step(self, view_a: np.ndarray, view_b: np.ndarray, valid_a: bool, valid_b: bool,
@@ -230,8 +231,11 @@ class StreamingSmoother:
         if self.use_masks:
             self.masks[0], self.masks[1] = valid_a, valid_b
         self.valid[slot] = (valid_a, valid_b)
-        for k, stream in enumerate(self.streams):
-            self._base(k, stream.step(view_a, view_b, valid_a, valid_b), slot)
+        if self.stream is not None:
+            repeats = len(self.base_params)
+            bases = self.stream.step(np.tile(view_a, (repeats, 1)), np.tile(view_b, (repeats, 1)), valid_a, valid_b)
+            for k, estimate in enumerate(bases.reshape(repeats, self.joints, 4)):
+                self._base(k, estimate, slot)
         for layer in self.layers:
             layer.step()
         np.dot(self.decoder, self.decoder_input, out=self.decoded)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from motionrnn.config import get, load_params
 from motionrnn.errors import UserError
-from motionrnn.evaluation.ablation import jobs_from_runs, markdown_report, plot_ablation, sweep_order
+from motionrnn.evaluation.ablation import jobs_from_runs, markdown_report, plot_ablation, prediction_cells, sweep_order
 from motionrnn.io.files import write_text
 from motionrnn.stages import run_stage
 from motionrnn.tracking import open_client, sweep_runs
@@ -20,6 +20,8 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--sweep", required=True, help="the sweep's experiment.name, e.g. noise_cell")
     parser.add_argument("--tracking-uri", help="MLflow store (default: params.yaml's mlflow.tracking_uri)")
+    parser.add_argument("--cells", type=Path, help="also write the predictor's Table 3 cells over the sweep's "
+                                                   "finished jobs (mean ± std, e.g. over seeds) to this file")
     args = parser.parse_args(argv)
     cfg = load_params()
     uri = args.tracking_uri or get(cfg, "mlflow.tracking_uri")
@@ -39,6 +41,14 @@ def main(argv: list[str] | None = None) -> None:
     order = sweep_order(parent.data.params)  # rows and figure in the order the sweep lists its values
     plot_ablation(jobs, out / f"{args.sweep}.png", order)
     write_text(out / f"{args.sweep}.md", markdown_report(args.sweep, jobs, header, f"{args.sweep}.png", order))
+    if args.cells:
+        finished = [r for r in runs if r.info.status == "FINISHED" and r.data.tags.get("task") == "predictor"]
+        cells = {r.data.tags.get("cell") for r in finished}
+        if len(cells) != 1:
+            raise UserError(f"--cells: the sweep's finished predictor jobs must share one cell type, got {sorted(cells)}")
+        title = [f"# Table 3 cells over the jobs of sweep `{args.sweep}` (S5, Euler-angle error)", "", *header[:2],
+                 f"Jobs: {', '.join(r.data.tags.get('overrides', '') for r in finished)}."]
+        write_text(args.cells, prediction_cells([r.data.metrics for r in finished], cells.pop(), title))
 
 
 if __name__ == "__main__":
