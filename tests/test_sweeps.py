@@ -148,3 +148,14 @@ def test_the_smoother_design_sweep_reports_its_variants_in_the_sweeps_order(smok
     assert [r[1] for r in rows] == ["residual", "paper_form"]  # as swept, not alphabetical
     assert {"l1", "realistic_l1", "dead_noise_ratio", "dead_missing_ratio"} <= set(header)
     assert all(len(r) == len(header) and all(r) for r in rows)  # every cell measured
+
+
+def test_a_job_keeps_its_files_in_its_folder_and_evaluates_the_predictor_it_trains(tmp_path):
+    from motionrnn.config import compose
+    from motionrnn.sweeps import job_config
+
+    cfg = compose(["evaluation.predictors=[predictor,predictor_gru]"], conf_dir=ROOT / "conf")
+    job = job_config(cfg, tmp_path / "3")
+    assert job["paths"]["models"] == str(tmp_path / "3" / "models") and job["paths"]["resampled"] == cfg["paths"]["resampled"]
+    assert job["evaluation"]["predictors"] == ["predictor"]
+    assert cfg["evaluation"]["predictors"] == ["predictor", "predictor_gru"]  # the input is left as it was
