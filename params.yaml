@@ -24,7 +24,8 @@ predictor:
   observed: 50
   predicted: 10
   velocity: true
-  loss_on_observed: false
+  loss_on_observed: true
+  mirror: 0.0
   teacher_forcing:
     start: 1.0
     decay: 0.995

@@ -44,8 +44,11 @@ predictor:
   observed: 50         # past frames read
   predicted: 10        # frames rolled out from the model's own outputs
   velocity: true       # QuaterNet's velocity block: output quaternion multiplied onto the input frame
-  loss_on_observed: false  # false: loss on the predicted frames only (QuaterNet); true: also the
-                           # one-step predictions over the observed frames
+  loss_on_observed: true   # true: the loss also counts the one-step predictions over the observed
+                           # frames (the predictor_design ablation: -3.6% at 80 ms, -2.4% at 400 ms,
+                           # beyond the seed spread); false: the predicted frames only (QuaterNet)
+  mirror: 0.0          # probability that a training window is mirrored left/right (joint pairs from
+                       # the skeleton's names, checked against its rest pose; conf/predictor_variant/mirror.yaml)
   teacher_forcing:
     start: 1.0         # probability of feeding the true frame during the rollout, in training
     decay: 0.995       # factor per epoch (QuaterNet's)

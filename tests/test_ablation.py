@@ -43,6 +43,14 @@ def test_report_has_one_row_per_configuration_with_mean_and_spread_over_seeds():
     assert "header line" in text and "(demo.png)" in text
 
 
+def test_the_legend_explains_the_columns_of_the_tasks_the_report_holds():
+    predictor = [Job({"seed": "0"}, "predictor", "lstm", "FINISHED", {"euler_80ms": 0.3, "train_steps": 10})]
+    text = markdown_report("p", predictor, [], "p.png")
+    assert "`euler_<ms>ms`" in text and "`train_steps`" in text and "dead_noise_ratio" not in text
+    text = markdown_report("s", jobs(), [], "s.png")
+    assert "dead_noise_ratio" in text and "euler_" not in text
+
+
 def test_figure_is_written(tmp_path):
     plot_ablation(jobs(), tmp_path / "fig.png")
     assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"

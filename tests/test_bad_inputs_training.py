@@ -5,6 +5,7 @@ out; progress on the log; sweeps scale the configured noise."""
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -65,6 +66,14 @@ def test_an_unknown_key_is_rejected_with_the_likely_one():
         parse(smoke("+trainer.max_step=5"))
     with pytest.raises(ConfigError, match="'smoother.fusoin'"):
         parse(smoke("+smoother.fusoin=mean"))
+
+
+@pytest.mark.parametrize("key", ["predictor.mirror", "smoother.augment.mirror"])
+def test_a_probability_above_one_is_rejected(key):
+    with pytest.raises(ConfigError, match=rf"'{re.escape(key)}': must be at most 1, got 1.5"):
+        parse(smoke(f"{key}=1.5"))
+    with pytest.raises(ConfigError, match=rf"'{re.escape(key)}': must be at least 0"):
+        parse(smoke(f"{key}=-0.1"))
 
 
 def _leaves(node, prefix=""):

@@ -96,3 +96,24 @@ def test_dead_view_limitation_compares_the_smoother_with_view_a_alone(rng):
     assert follows_a["view_b_noise"]["ratio"] == follows_a["view_b_missing"]["ratio"] == 1.0
     averages = dead_view_limitation(data, lambda va, vb: (a + vb.rotations) / 2, seed=0, name="mean")
     assert averages["view_b_noise"]["ratio"] > 2  # averaging in a pure-noise view is far worse than A
+
+
+def test_bias_floor_is_the_error_of_the_bias_alone(rng):
+    import dataclasses
+
+    from motionrnn.data.noise_config import NoiseConfig
+    from motionrnn.data.noise import synthesize_set
+    from motionrnn.evaluation.metrics import l1_distance
+    from motionrnn.evaluation.smoothing import bias_floor
+
+    clean = [smooth_motion(60, 3), smooth_motion(50, 3)]
+    skeletons = {n: Skeleton(["a", "b", "c"], np.array([-1, 0, 1]), np.eye(3)) for n in ("m0", "m1")}
+    noise = NoiseConfig(dead_view_fraction=0.5, dropped_frame_p=0.1)
+    data = synthesize_set(["m0", "m1"], clean, noise, seed=0)
+    floor = bias_floor(data, noise, 0, skeletons, 1.0)
+    full_mean = np.mean([l1_distance(filters.fuse(a.rotations, b.rotations, a.valid, b.valid), c)
+                         for (a, b), c in zip(data.views, clean)])
+    assert 0 < floor["l1"] < full_mean  # imprecision, lost tracking, dead views and drops add error
+    assert floor["mpjpe_mm"] > 0
+    unbiased = bias_floor(data, dataclasses.replace(noise, bias_mean=0.0, bias_std=0.0), 0, skeletons, 1.0)
+    assert unbiased["l1"] < 1e-6 and unbiased["mpjpe_mm"] < 1e-4  # no bias: the views are the motion

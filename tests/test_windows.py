@@ -1,3 +1,4 @@
+import numpy as np
 import torch
 
 from motionrnn.data.noise_config import NoiseConfig
@@ -18,6 +19,21 @@ def test_prediction_windows_split_observed_and_future(rng):
     item = ds[4]
     assert item["observed"].shape == (50, 3, 4) and item["future"].shape == (10, 3, 4)
     assert torch.allclose(item["future"][0], torch.as_tensor(motion[54], dtype=torch.float32))
+
+
+def test_prediction_windows_mirror_drawn_training_windows_only(rng):
+    from motionrnn.data.augment import Symmetry, mirror
+
+    motion = random_quaternions(rng, (70, 3))
+    symmetry = Symmetry(swap=np.array([0, 2, 1]), lateral=0, up=1)
+    always = PredictionWindows([motion], 50, 10, mirror_p=1.0, symmetry=symmetry, seed=0)
+    flipped = torch.as_tensor(mirror(motion[4:64], symmetry), dtype=torch.float32)
+    assert torch.allclose(always[(7, 4)]["observed"], flipped[:50]) and torch.allclose(always[(7, 4)]["future"], flipped[50:])
+    assert torch.equal(always[4]["observed"], PredictionWindows([motion])[4]["observed"])  # validation: as it is
+    half = PredictionWindows([motion], 50, 10, mirror_p=0.5, symmetry=symmetry, seed=0)
+    mirrored = [not torch.equal(half[(d, 4)]["observed"], always[4]["observed"]) for d in range(40)]
+    assert 5 < sum(mirrored) < 35  # about half the draws
+    assert mirrored == [not torch.equal(half[(d, 4)]["observed"], always[4]["observed"]) for d in range(40)]  # repeats
 
 
 def test_smoothing_windows_serve_views_masks_and_truth(rng):

@@ -17,4 +17,4 @@ experiment:
 hydra:
   sweeper:
     params:
-      predictor_variant: default,observed_loss,rollout_20,constant_lr,no_teacher_forcing,wide
+      predictor_variant: default,predicted_loss_only,mirror,rollout_20,constant_lr,no_teacher_forcing,wide

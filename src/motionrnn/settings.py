@@ -33,6 +33,11 @@ def positive(minimum: float = 0, strict: bool = True, **kw):
     return field(metadata={"minimum": minimum, "strict": strict}, **kw)
 
 
+def probability(**kw):
+    """A number in [0, 1]."""
+    return field(metadata={"minimum": 0, "strict": False, "maximum": 1}, **kw)
+
+
 def choice(*allowed, **kw):
     return field(metadata={"choices": tuple(allowed)}, **kw)
 
@@ -85,12 +90,13 @@ class Predictor:
     predicted: int = positive()
     velocity: bool
     loss_on_observed: bool
+    mirror: float = probability()
     teacher_forcing: TeacherForcing
 
 
 @dataclass(frozen=True)
 class Augment:
-    mirror: float = positive(strict=False)
+    mirror: float = probability()
     speed: list
     heading: bool
 
@@ -249,6 +255,8 @@ def _check_range(spec, value, key: str) -> None:
             kind = "integer" if isinstance(value, int) else "number"
             bound = f"a positive {kind}" if strict and low == 0 else f"above {low}" if strict else f"at least {low}"
             raise ConfigError(key, f"must be {bound}, got {value!r}")
+    if "maximum" in spec.metadata and isinstance(value, (int, float)) and value > spec.metadata["maximum"]:
+        raise ConfigError(key, f"must be at most {spec.metadata['maximum']}, got {value!r}")
 
 
 def _section(cls, data, prefix: str):

@@ -68,7 +68,7 @@ def build(settings: Settings, task: str):
     if task == "predictor":
         pred, name = settings.predictor, settings.prediction_dataset["name"]
         data = PredictionData(Path(paths.resampled) / f"{name}.npz", Path(paths.splits) / f"{name}.json",
-                              pred.observed, pred.predicted, **loading)
+                              pred.observed, pred.predicted, mirror=pred.mirror, **loading)
         data.setup()
         return data, PredictorTask(data.joints, model, as_dict(pred), as_dict(optim), data.joint_names, data.fps)
     # The tasks keep plain mappings: they are saved in checkpoints, which inference reads back.

@@ -107,8 +107,8 @@ class _ForwardFilter:
             step2 = norms2 + norms2_before - 2 * np.abs(np.sum(z * before, -1))
             continuous = usable & usable_before & (step2 <= self.max_step2)
         self.previous = z, usable, norms2
-        dot = np.einsum("vjc,jc->vj", z, xq)
-        distance2 = norms2 + np.einsum("jc,jc->j", xq, xq) - 2 * np.abs(dot)  # to the nearer of z, -z
+        dot = np.sum(z * xq, -1)
+        distance2 = norms2 + np.sum(xq * xq, -1) - 2 * np.abs(dot)  # to the nearer of z, -z
         # Gate every view against the prediction, before any of them moves it.
         accept = usable & (distance2 <= self.gate2 * (p00 + r2))
         count = accept.sum(0)
@@ -124,7 +124,7 @@ class _ForwardFilter:
         # Accepted views of equal noise: one measurement, their mean (each flipped into the
         # prediction's hemisphere), of variance r^2 / count.
         weight = accept * np.where(dot < 0, -1.0, 1.0) / np.maximum(count, 1)
-        innovation = np.einsum("vj,vjc->jc", weight, z) - xq
+        innovation = np.sum(weight[..., None] * z, 0) - xq
         s = p00 + r2 / np.maximum(count, 1)
         k0, k1 = (count > 0) * p00 / s, (count > 0) * p01 / s  # the gain, zero where nothing is accepted
         xq, xv = xq + k0[:, None] * innovation, xv + k1[:, None] * innovation
@@ -151,12 +151,12 @@ def _signed(q: np.ndarray, z: np.ndarray, usable: np.ndarray, previous: np.ndarr
     they measure, which need not be continuous): per joint that of the usable view (z (V, J, 4),
     usable (V, J)) nearest to it; where no view is usable, that of the previous frame's output."""
     q = qnormalize(q)
-    dots = np.where(usable, np.einsum("vjc,jc->vj", z, q), 0.0)
+    dots = np.where(usable, np.sum(z * q, -1), 0.0)
     nearest = np.take_along_axis(dots, np.abs(dots).argmax(0)[None], 0)[0]
-    q = np.where(nearest[:, None] < 0, -q, q)
-    if previous is not None:
-        none = ~usable.any(0)
-        q[none] = np.where(np.sum(q[none] * previous[none], -1, keepdims=True) < 0, -q[none], q[none])
+    q *= np.where(nearest < 0, -1.0, 1.0)[:, None]
+    none = ~usable.any(0)
+    if previous is not None and none.any():
+        q[none] *= np.where(np.sum(q[none] * previous[none], -1) < 0, -1.0, 1.0)[:, None]
     return q
 
 

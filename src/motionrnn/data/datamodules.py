@@ -58,12 +58,15 @@ def _loaders(train, val, batch_size: int, steps_per_epoch: int, seed: int, num_w
 
 
 class PredictionData(pl.LightningDataModule):
+    """Windows of the clean motions of a store's training and validation splits; training windows
+    mirrored left/right with probability ``mirror`` where the skeleton has a symmetry."""
+
     def __init__(self, store: Path, split_file: Path, observed: int, predicted: int, batch_size: int,
-                 steps_per_epoch: int, val_stride: int, seed: int, num_workers: int = 0):
+                 steps_per_epoch: int, val_stride: int, seed: int, num_workers: int = 0, mirror: float = 0.0):
         super().__init__()
         self.num_workers = num_workers
         self.store, self.split_file = Path(store), Path(split_file)
-        self.observed, self.predicted = observed, predicted
+        self.observed, self.predicted, self.mirror = observed, predicted, mirror
         self.batch_size, self.steps_per_epoch, self.val_stride, self.seed = batch_size, steps_per_epoch, val_stride, seed
 
     def setup(self, stage: str | None = None):
@@ -72,7 +75,14 @@ class PredictionData(pl.LightningDataModule):
         by_name = {m.name: m.rotations for m in motions}
         self.joints = motions[0].skeleton.num_joints
         self.joint_names, self.fps = list(motions[0].skeleton.names), float(motions[0].fps)
-        self.train = PredictionWindows([by_name[n] for n in splits["train"]], self.observed, self.predicted)
+        symmetry = None
+        if self.mirror > 0:
+            skeleton = motions[0].skeleton
+            symmetry = find_symmetry(list(skeleton.names), skeleton.offsets, skeleton.parents)
+            if symmetry is None:
+                log.warning("%s: no left/right symmetry found in the skeleton: mirroring off", self.store)
+        self.train = PredictionWindows([by_name[n] for n in splits["train"]], self.observed, self.predicted,
+                                       mirror_p=self.mirror, symmetry=symmetry, seed=self.seed)
         self.val = PredictionWindows([by_name[n] for n in splits["validation"]], self.observed, self.predicted,
                                      stride=self.val_stride)
         self._train_loader, self._val_loader = _loaders(self.train, self.val, self.batch_size,

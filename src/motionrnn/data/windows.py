@@ -6,7 +6,7 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset
 
-from motionrnn.data.augment import Augmentation
+from motionrnn.data.augment import Augmentation, Symmetry, mirror
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.noise import synthesize_pair
 from motionrnn.io.views import NoisySet
@@ -22,19 +22,27 @@ def window_index(lengths: list[int], length: int, stride: int = 1) -> np.ndarray
 
 class PredictionWindows(Dataset):
     """The predictor's windows: ``observed`` past frames and the ``predicted`` frames after them,
-    as float32 tensors of shape (frames, joints, 4)."""
+    as float32 tensors of shape (frames, joints, 4). With ``symmetry`` and ``mirror_p``, a drawn
+    window (a (draw, window) key of datamodules.RandomWindows) is mirrored left/right with that
+    probability, decided by a generator seeded by (seed, draw), so that a run repeats."""
 
-    def __init__(self, motions: list[np.ndarray], observed: int = 50, predicted: int = 10, stride: int = 1):
+    def __init__(self, motions: list[np.ndarray], observed: int = 50, predicted: int = 10, stride: int = 1,
+                 mirror_p: float = 0.0, symmetry: Symmetry | None = None, seed: int = 0):
         self.motions = [torch.as_tensor(np.asarray(m), dtype=torch.float32) for m in motions]
         self.observed, self.predicted = observed, predicted
         self.index = window_index([len(m) for m in motions], observed + predicted, stride)
+        self.mirror_p, self.symmetry, self.seed = mirror_p, symmetry, seed
 
     def __len__(self) -> int:
         return len(self.index)
 
     def __getitem__(self, key: int | tuple[int, int]) -> dict[str, torch.Tensor]:
-        motion, start = self.index[key[1] if isinstance(key, tuple) else key]  # (draw, window) in training
+        draw, i = key if isinstance(key, tuple) else (None, key)  # (draw, window) in training
+        motion, start = self.index[i]
         window = self.motions[motion][start : start + self.observed + self.predicted]
+        if draw is not None and self.symmetry is not None and self.mirror_p > 0:
+            if np.random.default_rng([int(self.seed), int(draw)]).random() < self.mirror_p:
+                window = torch.as_tensor(mirror(window.numpy(), self.symmetry), dtype=torch.float32)
         return {"observed": window[: self.observed], "future": window[self.observed :]}
 
 

@@ -17,12 +17,15 @@ RESULT = "result/"  # prefix of the metrics a sweep job logs under the same name
 SMOOTHER_METRICS = ("l1", "geodesic_deg", "mpjpe_mm", "accel_error")
 REALISTIC = "realistic_"
 COLUMNS = (*SMOOTHER_METRICS, "view_mean_l1")
-LEGEND = ("Smoother metrics on the test split: unprefixed under the paper's noise, `realistic_*` under "
-          "`evaluation.realistic_noise`; `view_mean_l1` is the views' plain mean (no model); "
-          "`dead_noise_ratio`, `dead_missing_ratio`: the model's L1 over view A's own when view B is pure "
-          "noise or missing (paper noise; the target is at most 1.1). Predictor metrics: `euler_<ms>ms`, the "
-          "Euler-angle error of the Martinez et al. protocol averaged over the test subject's actions. "
-          "`train_steps`, `train_minutes`: what each job's training took.")
+LEGENDS = {  # the columns' meaning, for the tasks a report holds
+    "smoother": "Smoother metrics on the test split: unprefixed under the paper's noise, `realistic_*` under "
+                "`evaluation.realistic_noise`; `view_mean_l1` is the views' plain mean (no model); "
+                "`dead_noise_ratio`, `dead_missing_ratio`: the model's L1 over view A's own when view B is pure "
+                "noise or missing (paper noise; the target is at most 1.1).",
+    "predictor": "Predictor metrics: `euler_<ms>ms`, the Euler-angle error of the Martinez et al. protocol "
+                 "averaged over the test subject's actions.",
+}
+COST_LEGEND = "`train_steps`, `train_minutes`: what each job's training took."
 FIGURE_METRIC = {"smoother": "l1", "predictor": "euler_400ms"}
 BASELINE = {"smoother": ("view_mean_l1", "view mean (no model)")}
 NOT_ON_X = ("seed", "model.cell", "task")
@@ -151,7 +154,7 @@ def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str,
     lines = [f"# Ablation: sweep `{sweep}`\n", *header,
              f"Swept: {', '.join(keys) or 'nothing'}. Seeds per configuration: {', '.join(map(str, seeds)) or '0'}"
              + (" (cells: mean ± sample standard deviation over seeds)." if seeds and max(seeds) > 1 else "."), "",
-             LEGEND, "",
+             " ".join([*(LEGENDS[t] for t in sorted({task for task, *_ in groups}) if t in LEGENDS), COST_LEGEND]), "",
              "| task | " + " | ".join(config_keys + ["seeds"] + metrics) + " |",
              "|" + "---|" * (len(config_keys) + 2 + len(metrics))]
     for (task, *values), members in groups.items():

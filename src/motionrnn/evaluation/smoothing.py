@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import itertools
 from pathlib import Path
@@ -11,6 +12,8 @@ from typing import Callable
 import numpy as np
 
 from motionrnn.baselines import filters, kalman
+from motionrnn.data.noise import synthesize_set
+from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.evaluation.metrics import l1_distance
 from motionrnn.geometry.kinematics import forward_kinematics
 from motionrnn.geometry.quaternion import qnormalize
@@ -142,6 +145,19 @@ def evaluate_set(data: NoisySet, methods: dict[str, Callable], skeletons: dict[s
                     estimates[(name, method)] = est
             rows.append(row)
     return rows, estimates
+
+
+def bias_floor(data: NoisySet, noise: NoiseConfig, seed: int, skeletons: dict[str, Skeleton],
+               unit_mm: float) -> dict[str, float]:
+    """The metrics of the views' plain mean when the views carry ``noise``'s per-motion bias alone
+    (no imprecision, lost tracking, dead views or dropped frames), on the clean motions of
+    ``data``: the bias is constant over a motion, so a method that smooths over time alone does
+    not go below this; only a prior on poses could."""
+    bias = dataclasses.replace(noise, imprecision_mean=0.0, imprecision_std=0.0, p=0.0,
+                               dead_view_fraction=0.0, dropped_frame_p=0.0)
+    biased = synthesize_set(data.names, data.clean, bias, seed)
+    rows, _ = evaluate_set(biased, {"bias_floor": lambda a, b: FIXED["view_mean"](a, b, 0.0)}, skeletons, unit_mm)
+    return summarize(rows)["bias_floor"]
 
 
 def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:

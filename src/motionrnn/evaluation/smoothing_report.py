@@ -11,7 +11,7 @@ from pathlib import Path
 from motionrnn.config import get
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.noise import synthesize_set
-from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, choose_parameters,
+from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, bias_floor, choose_parameters,
                                             dead_view_limitation, evaluate_set, plot_frames, plot_l1_distribution,
                                             plot_per_motion_l1, rows_csv, summarize)
 from motionrnn.evaluation.statistics import paired_comparison
@@ -61,6 +61,14 @@ def summary_table(summary: dict, learned: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def floor_line(floor: dict) -> str:
+    return ("Floor of smoothing over time alone: the views' plain mean when they carry this noise's per-motion "
+            "bias only (no imprecision, lost tracking, dead views or dropped frames): "
+            + ", ".join(f"{METRIC_LABELS[m]} {floor[m]:.3f}" if m == "l1" else f"{METRIC_LABELS[m]} {floor[m]:.2f}"
+                        for m in METRICS)
+            + ". The bias is constant over a motion: only a prior on poses removes it.\n")
+
+
 def _comparisons(rows: list[dict], summary: dict, learned: dict, seed: int) -> list[dict]:
     """Per learned model and metric: the paired difference to the best classical method on that
     metric (the best causal one for the online model), per test motion, with a bootstrap interval."""
@@ -100,6 +108,7 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     and the flat metrics."""
     dataset, seed = get(cfg, "dataset"), get(cfg, "seed")
     realistic = NoiseConfig.from_dict(get(cfg, "evaluation.realistic_noise"), "evaluation.realistic_noise")
+    paper = NoiseConfig.from_dict(get(cfg, "noise"), "noise")
     motions, _ = load_store(Path(get(cfg, "paths.resampled")) / f"{dataset['name']}.npz")
     skeletons = {m.name: m.skeleton for m in motions}
     fps, unit_mm = motions[0].fps, float(dataset.get("unit_mm", 1.0))
@@ -109,11 +118,11 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     learned = learned_methods(cfg)
     out = Path(get(cfg, "paths.reports")) / "smoothing"
     forms = {
-        "paper": ("the paper's noise", test, validation),
+        "paper": ("the paper's noise", test, validation, paper),
         "realistic": ("realistic noise (" + ", ".join(f"{k} {v}" for k, v in get(cfg, "evaluation.realistic_noise").items()
                                                        if v != getattr(NoiseConfig(), k)) + ")",
                       synthesize_set(test.names, test.clean, realistic, seed),
-                      synthesize_set(validation.names, validation.clean, realistic, seed)),
+                      synthesize_set(validation.names, validation.clean, realistic, seed), realistic),
     }
     text = [f"# Smoothing on the test split of {dataset['name']} ({len(test)} whole motions)\n\n"
             f"Test motions: {', '.join(test.names)}.\n\n"
@@ -125,7 +134,7 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     metrics, csv_rows = {}, []
     first_estimates = None
     with_classical = bool(get(cfg, "evaluation.classical"))
-    for key, (title, test_set, val_set) in forms.items():
+    for key, (title, test_set, val_set, noise) in forms.items():
         chosen = choose_parameters(val_set, fps, METRICS, skeletons, unit_mm) if with_classical else {}
         methods = {name: (lambda a, b, f=f: f(a, b, fps)) for name, f in FIXED.items()}
         per_metric = {}
@@ -135,18 +144,19 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
         for name, (_, smooth) in learned.items():
             methods[name] = smooth
         rows, estimates = evaluate_set(test_set, methods, skeletons, unit_mm, per_metric)
-        summary = summarize(rows)
+        summary, floor = summarize(rows), bias_floor(test_set, noise, seed, skeletons, unit_mm)
         comparisons = _comparisons(rows, summary, learned, seed) if with_classical else []
         for r in rows:
             csv_rows.append({"noise": key, **r})
         write_text(out / f"metrics_{key}.json" if key != "paper" else out / "metrics.json",
-                   json.dumps({"methods": summary, "comparisons": _by_model(comparisons)}, indent=2) + "\n")
-        text += [f"\n## {title}\n\n", summary_table(summary, list(learned))]
+                   json.dumps({"methods": summary, "bias_floor": floor, "comparisons": _by_model(comparisons)},
+                              indent=2) + "\n")
+        text += [f"\n## {title}\n\n", summary_table(summary, list(learned)), "\n", floor_line(floor)]
         if with_classical:
             text += ["\n", comparison_table(comparisons), "\nParameters chosen per metric: "
                      + "; ".join(f"{metric}: " + ", ".join(f"{k} {v}" for k, v in chosen[metric].items())
                                  for metric in METRICS) + "\n"]
-        metrics.update(flat_metrics(summary, f"test_{key}" if key != "paper" else "test"))
+        metrics.update(flat_metrics({**summary, "bias_floor": floor}, f"test_{key}" if key != "paper" else "test"))
         if key == "paper":
             first_estimates, paper_rows = estimates, rows
 

@@ -146,11 +146,10 @@ class StreamingSmoother:
         # Each causal base as the module reads it: the estimate (J, 4), then its sign-free L1
         # distance from each unit view (2, J); the filters run in float64, as the module's.
         self.fps, self.base_params = model.fps, model.base_params
-        start, self.base_inputs, self.base_distances = cue + (5 * joints if self.features else 0), [], []
-        for _ in self.base_params:
-            self.base_inputs.append(b[start : start + 4 * joints].reshape(joints, 4))
-            self.base_distances.append(b[start + 4 * joints : start + 6 * joints].reshape(2, joints))
-            start += 6 * joints
+        start, sets = cue + (5 * joints if self.features else 0), len(self.base_params)
+        per_base = b[start : start + 6 * joints * sets].reshape(sets, 6 * joints)
+        self.base_inputs = per_base[:, : 4 * joints].reshape(sets, joints, 4)
+        self.base_distances = per_base[:, 4 * joints :].reshape(sets, 2, joints)
         self.layers = []
         for layer in range(layers):
             first, last = layer == 0, layer == layers - 1
@@ -194,6 +193,8 @@ class StreamingSmoother:
         self.sq2, self.norm2 = np.zeros((4, 2, joints), d), np.zeros((2, joints), d)
         self.pairs = np.zeros((2, 4, 3, joints), d)  # [unit A, B, A] against [previous A, B, unit B]
         self.pair_diff, self.pair_other = np.zeros((4, 3, joints), d), np.zeros((3, joints), d)
+        self.base_diff = np.zeros((4, len(self.base_params), 2, joints), d)
+        self.base_other = np.zeros((len(self.base_params), 2, joints), d)
         self.sq, self.norm, self.estimate = np.zeros((4, joints), d), np.zeros(joints, d), np.zeros((4, joints), d)
         self.by_candidate = np.zeros((4, candidates, joints), d)
         self.weights, self.dots = np.zeros((candidates, joints), d), np.zeros((candidates, joints), d)
@@ -232,10 +233,7 @@ class StreamingSmoother:
             self.masks[0], self.masks[1] = valid_a, valid_b
         self.valid[slot] = (valid_a, valid_b)
         if self.stream is not None:
-            repeats = len(self.base_params)
-            bases = self.stream.step(np.tile(view_a, (repeats, 1)), np.tile(view_b, (repeats, 1)), valid_a, valid_b)
-            for k, estimate in enumerate(bases.reshape(repeats, self.joints, 4)):
-                self._base(k, estimate, slot)
+            self._bases(view_a, view_b, valid_a, valid_b, slot)
         for layer in self.layers:
             layer.step()
         np.dot(self.decoder, self.decoder_input, out=self.decoded)
@@ -282,20 +280,22 @@ class StreamingSmoother:
         if not (valid_a and valid_b):
             self.disagreement[:] = 1.0
 
-    def _base(self, k, estimate, slot):
-        """Base k's estimate of this frame (J, 4): an input, its distances from the unit views,
-        and a gate candidate."""
-        np.copyto(self.base_inputs[k], estimate)
-        base, units, diff = self.bases[:, k], self.units[:, slot], self.pair_diff[:, :2]
-        np.copyto(base, estimate.T)
-        distance, other = self.base_distances[k], self.pair_other[:2]
-        np.subtract(units, base[:, None], out=diff)
+    def _bases(self, view_a, view_b, valid_a, valid_b, slot):
+        """The bases' estimates of this frame (one filter over the joints repeated per parameter
+        set): inputs, their distances from the unit views, and gate candidates."""
+        sets = len(self.base_params)
+        estimates = self.stream.step(np.tile(view_a, (sets, 1)), np.tile(view_b, (sets, 1)), valid_a, valid_b)
+        estimates = estimates.reshape(sets, self.joints, 4)
+        np.copyto(self.base_inputs, estimates)
+        np.copyto(self.bases, estimates.transpose(2, 0, 1))
+        units, bases, diff, other = self.units[:, slot, None], self.bases[:, :, None], self.base_diff, self.base_other
+        np.subtract(units, bases, out=diff)
         np.abs(diff, out=diff)
-        np.add.reduce(diff, axis=0, out=distance)
-        np.add(units, base[:, None], out=diff)
+        np.add.reduce(diff, axis=0, out=self.base_distances)
+        np.add(units, bases, out=diff)
         np.abs(diff, out=diff)
         np.add.reduce(diff, axis=0, out=other)
-        np.minimum(distance, other, out=distance)
+        np.minimum(self.base_distances, other, out=self.base_distances)
 
     def _mean(self, valid_a, valid_b, out):
         """qnormalize(correction + sign_aligned_mean(views)) of this frame."""
