@@ -30,9 +30,9 @@ def experiment(root, *args, timeout=600):
 def test_two_joblib_jobs_on_a_new_sqlite_store_are_both_recorded_under_one_parent(smoke_pipeline):
     root, cfg = smoke_pipeline
     uri = f"sqlite:///{root / 'joblib.db'}"
+    # The default sweep folder (multirun/par/<time>-<pid>): the workers must resolve it as the launcher did.
     done = experiment(root, "-m", "hydra/launcher=parallel", "hydra.launcher.n_jobs=2", "experiment.name=par",
-                      f"hydra.sweep.dir={root / 'multirun' / 'par'}", "model.cell=lstm,gru",
-                      *fixture_overrides(root, cfg, uri))
+                      "model.cell=lstm,gru", *fixture_overrides(root, cfg, uri))
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Joblib.Parallel(n_jobs=2" in done.stdout + done.stderr
     client = mlflow.MlflowClient(tracking_uri=uri)
@@ -46,8 +46,9 @@ def test_two_joblib_jobs_on_a_new_sqlite_store_are_both_recorded_under_one_paren
         assert job.data.metrics["result/l1"] > 0 and f"test/{job.data.tags['cell']}/l1" in job.data.metrics
         assert "val_loss" in job.data.metrics
         assert "smoothing" in [a.path for a in client.list_artifacts(job.info.run_id)]
-    # Each job drew its own views into its own folder.
-    assert (root / "multirun" / "par" / "0" / "data" / "noisy" / "test.npz").is_file()
+    # One sweep folder, where each job drew its own views into its own folder.
+    (sweep_dir,) = (root / "multirun" / "par").iterdir()
+    assert (sweep_dir / "0" / "data" / "noisy" / "test.npz").is_file() and (sweep_dir / "1").is_dir()
 
 
 @pytest.mark.slow

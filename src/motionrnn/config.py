@@ -12,14 +12,19 @@ DEFAULT_CONF_DIR = Path("conf")
 DEFAULT_PARAMS = Path("params.yaml")
 
 
+LAUNCHER_PID = "MOTIONRNN_LAUNCHER_PID"  # set by a sweep for its parallel workers (sweeps.ParentRunCallback)
+
+
 def register_resolvers() -> None:
-    """`${pid:}`: this process's id, so that two runs started in the same instant get their own
-    job folders (conf/experiment.yaml, hydra.run.dir)."""
+    """`${pid:}`: the id of the process that started the run or sweep, so that two runs started in
+    the same instant get their own folders (conf/experiment.yaml, hydra.run.dir and sweep.dir).
+    A parallel launcher's workers resolve the sweep's folder again: they read the launching
+    process's id from the environment it passed them, and so find the same folder."""
     import os
 
     from omegaconf import OmegaConf
 
-    OmegaConf.register_new_resolver("pid", os.getpid, replace=True)
+    OmegaConf.register_new_resolver("pid", lambda: int(os.environ.get(LAUNCHER_PID, os.getpid())), replace=True)
 
 
 def compose(overrides: list[str] | None = None, conf_dir: Path = DEFAULT_CONF_DIR,

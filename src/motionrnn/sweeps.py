@@ -7,13 +7,14 @@ from __future__ import annotations
 import copy
 import json
 import logging
+import os
 from pathlib import Path
 
 import numpy as np
 
 from hydra.experimental.callback import Callback
 
-from motionrnn.config import get
+from motionrnn.config import LAUNCHER_PID, get
 from motionrnn.errors import ConfigError, UserError
 from motionrnn.evaluation.ablation import REALISTIC, RESULT, SMOOTHER_METRICS
 from motionrnn.settings import SMOOTHERS, Settings, as_dict, parse
@@ -190,6 +191,7 @@ class ParentRunCallback(Callback):
         self.run_id: str | None = None
 
     def on_multirun_start(self, config, **kwargs) -> None:
+        os.environ[LAUNCHER_PID] = str(os.getpid())  # before any worker starts: see config.register_resolvers
         self.run_id = _create_parent_run(config)
         sweep_dir = Path(str(config.hydra.sweep.dir))
         sweep_dir.mkdir(parents=True, exist_ok=True)
@@ -199,6 +201,7 @@ class ParentRunCallback(Callback):
     def on_multirun_end(self, config, **kwargs) -> None:
         import sys
 
+        os.environ.pop(LAUNCHER_PID, None)
         if self.run_id is not None and _close_parent_run(config, self.run_id):
             print(f"error: sweep {config.experiment.name}: no job finished (MLflow parent run {self.run_id} "
                   "is marked failed; each job's error is a tag on its run)", file=sys.stderr)
