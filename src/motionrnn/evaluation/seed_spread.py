@@ -48,17 +48,18 @@ def job_metrics(cfg: dict, models: Path) -> dict[str, float]:
 
 def best_classical_rows(reports: Path) -> dict[str, dict[str, tuple[str, float]]]:
     """Per noise form and metric, the best classical method of reports/smoothing/metrics*.json
-    (the pipeline's evaluation of the same views) and its value; empty where not written."""
+    (the pipeline's evaluation of the same views) and its value; left out where that file is
+    missing or was written without the classical methods."""
     from motionrnn.evaluation.smoothing import CLASSICAL
+    from motionrnn.evaluation.smoothing_report import best_classical
 
     out = {}
     for form, name in (("test", "metrics.json"), ("test_realistic", "metrics_realistic.json")):
         path = reports / "smoothing" / name
-        if path.is_file():
-            methods = json.loads(path.read_text())["methods"]
-            pool = [m for m in CLASSICAL if m in methods]
-            out[form] = {metric: min(((m, methods[m][metric]) for m in pool), key=lambda mv: mv[1])
-                         for metric in METRICS} if pool else {}
+        methods = json.loads(path.read_text())["methods"] if path.is_file() else {}
+        if all(m in methods for m in CLASSICAL):
+            out[form] = {metric: (best, methods[best][metric])
+                         for metric in METRICS for best in [best_classical(methods, metric, causal_only=False)]}
     return out
 
 
