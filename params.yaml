@@ -81,12 +81,14 @@ smoother:
   - weight: 0.1
     dead_view_fraction: 1.0
     dead_view_mode: missing
+  hidden_size: null
   online:
     bidirectional: false
     base: kalman_forward
     taps:
     - 0
     - -1
+    hidden_size: 128
 evaluation:
   classical: true
   predictors:

@@ -1,16 +1,17 @@
 """Smoothing speed of `motionrnn smooth` (the offline model) and `--online` (the causal model, one
-frame per call), for the `cpu` and `paper` model sizes on one thread.
+frame per call), at the model sizes of the `cpu` and `paper` profiles, on one thread.
 
 Times motionrnn.inference.smooth_motions (joint selection, resampling, the model, resampling
 back, embedding into the hierarchy; file reading and writing excluded) on two synthetic 60 fps
 recordings of a 23-joint skeleton, with randomly initialised smoothers: speed does not depend on
-the weights. The designs are the defaults of conf/config.yaml: `smoother` offline, `smoother`
-with `smoother.online` over it online. Frames/s counts the model's frames (25 fps); each mode
+the weights. The designs and sizes are those the profile composes (conf/config.yaml, conf/trainer/):
+`smoother` offline, `smoother` with `smoother.online` over it online; `--online-hidden N` times
+the causal model at another size. Frames/s counts the model's frames (25 fps); each mode
 runs ``--repeats`` times (the machine may be shared): the fields hold the median run, `*_best`
 the fastest. Online also reports the stepper's time per frame (wall and process CPU time), the
 torch module called frame by frame (what the stepper replaces; its first 500 frames) and the
 matrix-vector products alone (the floor of any one-frame step) for comparison. Run by hand:
-`python benchmarks/smooth_speed.py [--seconds S] [--repeats N] [--output FILE]`.
+`python benchmarks/smooth_speed.py [--seconds S] [--repeats N] [--online-hidden N] [--output FILE]`.
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ from motionrnn.motion import Motion, Skeleton
 from motionrnn.settings import as_dict, parse
 
 JOINTS, INPUT_FPS, MODEL_FPS = 23, 60.0, 25.0
-SIZES = {"cpu": 256, "paper": 1000}
+PROFILES = ("cpu", "paper")
 DESIGN_KEYS = ("fusion", "taps", "features", "use_masks", "bidirectional", "base")
 MODULE_FRAMES = 500   # frames of the torch module called one at a time (the slow reference)
 PRODUCT_CALLS = 1000  # frames of matrix-vector products timed per run
@@ -139,26 +140,30 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the recordings")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each mode (median and best reported)")
+    parser.add_argument("--online-hidden", type=int, help="the causal model's hidden size (default: the profile's)")
     parser.add_argument("--output", type=Path, default=Path("reports/benchmarks/smooth_speed.json"))
     args = parser.parse_args()
     torch.set_num_threads(1)
     a, b = recording(args.seconds, 1), recording(args.seconds, 2)
-    settings = parse(compose())
-    # Masks on: the training mix drops frames and views (use_masks: auto).
-    designs = {mode: {**as_dict(settings.smoother_for(task)), "use_masks": True}
-               for mode, task in (("offline", "smoother"), ("online", "smoother_online"))}
     results = {"threads": 1, "joints": JOINTS, "input_fps": INPUT_FPS, "model_fps": MODEL_FPS,
                "seconds_of_motion": args.seconds, "weights": "random initialisation", "repeats": args.repeats,
-               "designs": {mode: {k: d.get(k) for k in DESIGN_KEYS} for mode, d in designs.items()}, "sizes": {}}
-    for size, hidden in SIZES.items():
-        row = {"hidden_size": hidden}
-        for mode, design in designs.items():
+               "designs": {}, "sizes": {}}
+    for profile in PROFILES:
+        settings = parse(compose([f"trainer={profile}"]))
+        row = {}
+        for mode, task in (("offline", "smoother"), ("online", "smoother_online")):
+            # Masks on: the training mix drops frames and views (use_masks: auto).
+            design = {**as_dict(settings.smoother_for(task)), "use_masks": True}
+            hidden = design.pop("hidden_size") or settings.model.hidden_size
+            if mode == "online" and args.online_hidden:
+                hidden = args.online_hidden
+            results["designs"][mode] = {k: design.get(k) for k in DESIGN_KEYS}
             trained = trained_smoother(design, hidden, a.skeleton)
-            row[mode] = timed_runs(trained, a, b, mode == "online", args.repeats)
+            row[mode] = {"hidden_size": hidden, **timed_runs(trained, a, b, mode == "online", args.repeats)}
             if mode == "online":
                 row[mode].update(per_frame(trained, a, b, args.repeats))
-        results["sizes"][size] = row
-        print(json.dumps({size: row}))
+        results["sizes"][profile] = row
+        print(json.dumps({profile: row}))
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(results, indent=2) + "\n")
 

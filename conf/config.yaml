@@ -85,7 +85,9 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
        dropped_frame_p: 0.02, dead_view_fraction: 0.1}                  #   correlated jitter, drops
     - {weight: 0.1, dead_view_fraction: 1.0, dead_view_mode: noise}     # one view pure noise
     - {weight: 0.1, dead_view_fraction: 1.0, dead_view_mode: missing}   # one view missing
+  hidden_size: null    # the model's hidden size, over model.hidden_size (null: that one)
   online:              # the causal model for live use (`motionrnn smooth --online`): these settings over the above
+                       #   (the cpu profile makes it smaller, conf/trainer/cpu.yaml)
     bidirectional: false
     base: kalman_forward   # the causal filter, frame by frame (same base_params)
     taps: [0, -1]

@@ -90,8 +90,10 @@ def test_every_value_a_trainer_profile_sets_arrives(profile):
     own.pop("defaults", None)
     settings = parse(compose([f"trainer={profile}"], conf_dir=CONF))
     for dotted, value in _leaves(own):
-        section, key = dotted.split(".")
-        assert getattr(getattr(settings, section), key) == value, f"{profile}: {dotted}"
+        found = settings
+        for key in dotted.split("."):  # sections are dataclasses; some hold mappings (smoother.online)
+            found = found[key] if isinstance(found, dict) else getattr(found, key)
+        assert found == value, f"{profile}: {dotted}"
     # and what it leaves out comes from the base profile
     base = yaml.safe_load((CONF / "trainer" / "base.yaml").read_text())
     assert settings.trainer.num_workers == own["trainer"].get("num_workers", base["trainer"]["num_workers"])

@@ -36,3 +36,13 @@ def test_with_overrides_changes_existing_keys_only():
     for bad, key in (["model.cel=gru"], "model.cel"), (["modle.cell=gru"], "modle"), (["model.cell"], "model.cell"):
         with pytest.raises(ConfigError, match=re.escape(key)):
             with_overrides(cfg, bad)
+
+
+@pytest.mark.parametrize("profile, offline, online", [("cpu", 256, 128), ("paper", 1000, 1000), ("smoke", 16, 16)])
+def test_each_profile_sizes_the_causal_smoother_for_its_use(profile, offline, online):
+    from motionrnn.settings import parse
+
+    settings = parse(compose([f"trainer={profile}"], conf_dir=ROOT / "conf"))
+    sizes = [settings.smoother_for(task).hidden_size or settings.model.hidden_size
+             for task in ("smoother", "smoother_online")]
+    assert sizes == [offline, online]

@@ -52,6 +52,20 @@ def test_two_joblib_jobs_on_a_new_sqlite_store_are_both_recorded_under_one_paren
 
 
 @pytest.mark.slow
+def test_a_job_of_the_causal_smoother_draws_its_views_and_evaluates_that_model(smoke_pipeline):
+    root, cfg = smoke_pipeline
+    uri = f"sqlite:///{root / 'online.db'}"
+    done = experiment(root, "task=smoother_online", "evaluation.classical=false", "experiment.name=online",
+                      f"hydra.run.dir={root / 'outputs' / 'online'}", *fixture_overrides(root, cfg, uri))
+    assert done.returncode == 0, done.stderr[-3000:]
+    client = mlflow.MlflowClient(tracking_uri=uri)
+    (run,) = client.search_runs([client.get_experiment_by_name("ablation").experiment_id])
+    assert run.info.status == "FINISHED" and run.data.tags["task"] == "smoother_online"
+    assert run.data.metrics["result/l1"] == run.data.metrics["test/lstm_online/l1"] > 0
+    assert (root / "outputs" / "online" / "data" / "noisy" / "test.npz").is_file()
+
+
+@pytest.mark.slow
 def test_a_failing_job_is_recorded_as_failed_and_the_sweep_goes_on_then_the_report(smoke_pipeline):
     root, cfg = smoke_pipeline
     done = experiment(root, "-m", "experiment.name=seeds", f"hydra.sweep.dir={root / 'multirun' / 'seeds'}",

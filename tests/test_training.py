@@ -55,6 +55,18 @@ def test_smoother_trains_on_fresh_noise_with_the_configured_design(smoke_pipelin
     assert task.model.fusion == cfg["smoother"]["fusion"] and task.model.features == cfg["smoother"]["features"]
 
 
+def test_the_causal_smoother_takes_its_own_hidden_size(smoke_pipeline):
+    from motionrnn.training import build
+
+    root, cfg = smoke_pipeline
+    cfg = json.loads(json.dumps(cfg))
+    cfg["smoother"]["online"]["hidden_size"] = 8
+    sizes = {task: build(parse(cfg), task)[1] for task in ("smoother", "smoother_online")}
+    assert sizes["smoother"].model.net.rnn.hidden_size == cfg["model"]["hidden_size"] == 16
+    online = sizes["smoother_online"]
+    assert online.model.net.rnn.hidden_size == 8 and online.hparams["model"]["hidden_size"] == 8  # as inference reloads it
+
+
 def test_checkpoints_record_the_skeleton_and_frame_rate_for_inference(smoke_pipeline):
     root, cfg = smoke_pipeline
     from motionrnn.io.h36m import H36M_SKELETON

@@ -6,6 +6,10 @@ defaults:
   - _self_
 model:
   hidden_size: 256
+smoother:
+  online:
+    hidden_size: 128           # the causal model, for live use: a frame's step reads every weight once, and
+                               #   at 256 those products alone (6 MB) take longer than 5,000 frames/s allow
 trainer:
   profile: cpu
   max_steps: 6000

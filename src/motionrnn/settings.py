@@ -118,6 +118,7 @@ class Smoother:
     use_masks: bool | Literal["auto"]
     fresh_noise: bool
     training_mix: list  # checked entry by entry by data.noise.noise_mix
+    hidden_size: int | None = positive(default=None)  # this model's, over model.hidden_size (null: that one)
     # The causal model's settings over these (the smoother_online task); checked as a whole by
     # Settings.smoother_for.
     online: dict = field(default_factory=dict)

@@ -40,7 +40,7 @@ def job_config(cfg: dict, job_dir: Path) -> dict:
 def prepare_data(settings: Settings, task: str) -> None:
     """The smoother's noisy views, drawn with the job's noise and seed; the predictor reads the
     pipeline's resampled store and splits as they are."""
-    if task != "smoother":
+    if task not in SMOOTHERS:
         return
     from motionrnn.data.noisy_splits import write_noisy_splits
     from motionrnn.io.store import load_store
@@ -106,7 +106,7 @@ def run_experiment(settings: Settings, job_dir: Path, overrides: list[str], pare
         reports = Path(settings.paths.reports)
         report = train(settings, task, Path(settings.paths.models) / task, reports / "train" / f"{task}.json",
                        run_id=run_id)
-        out, metrics = (evaluate_smoother if task == "smoother" else evaluate_predictor)(settings.raw)
+        out, metrics = (evaluate_smoother if task in SMOOTHERS else evaluate_predictor)(settings.raw)
         # what the job cost beside what it measured: sweeps on a time budget differ in steps
         cost = {f"{RESULT}train_steps": report["steps"], f"{RESULT}train_minutes": report["wall_s"] / 60}
         log_results(client, run_id, {**metrics, **headline_metrics(task, settings.model.cell, metrics), **cost}, out)

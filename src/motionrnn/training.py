@@ -75,6 +75,7 @@ def build(settings: Settings, task: str):
     if task not in SMOOTHERS:
         raise UserError(f"unknown task {task!r}")
     smoother = _smoother_dict(settings, task)
+    model["hidden_size"] = smoother.pop("hidden_size") or model["hidden_size"]
     mix = noise_mix(settings.raw["noise"], smoother["training_mix"]) if smoother["fresh_noise"] else None
     if smoother["use_masks"] == "auto":
         smoother["use_masks"] = any(n.masks_frames for _, n in mix) if mix else settings.noise.masks_frames

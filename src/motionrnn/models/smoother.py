@@ -80,7 +80,7 @@ def base_estimate(view_a, view_b, valid_a, valid_b, fps: float, method: str, set
     else:
         # a copy: a state passed twice must give the same result twice
         stream = copy.deepcopy(stream) if stream is not None else KalmanStream(fps, **params)
-        out = np.stack([stream.step(*frame) for frame in zip(a, b, *masks)])
+        out = stream.run(a, b, *masks)
     out = np.ascontiguousarray(out.reshape(time, repeats, batch, joints, 4).transpose(1, 2, 0, 3, 4))
     return [torch.as_tensor(x, dtype=view_a.dtype, device=view_a.device) for x in out], stream
 

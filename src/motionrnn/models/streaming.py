@@ -4,22 +4,128 @@ Calling the torch module on one frame costs about a hundred small torch operatio
 reliability cues, the candidate stacks of the gate, nn.LSTM's per-call checks), each microseconds
 of dispatch for a few dozen numbers. The stepper reads the module's weights once into numpy arrays
 laid out for one frame, keeps every intermediate in a preallocated buffer and computes the cells,
-the cues and the gate with in-place numpy calls (a numpy call costs a fraction of a torch one):
-what remains is mostly the matrix-vector products. Those read every weight once a frame (4.6 MB
-for hidden 256, 2 layers: more than a core's L2 cache), so memory traffic, not arithmetic, sets
-the floor. It computes what ``Smoother.forward`` computes, frame by frame.
+the cues and the gate in a few compiled loops (numba: a numpy call's dispatch costs more than its
+arithmetic on a few dozen numbers). What remains is mostly the matrix-vector products. Those read
+every weight once a frame (6.3 MB at hidden 256, 2 layers; 2.4 MB at 128, the `cpu` profile's
+causal size: about a core's L2 cache), so memory traffic, not arithmetic, sets the floor. It
+computes what ``Smoother.forward`` computes, frame by frame.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
+from numba import njit
 
 from motionrnn.baselines.kalman import KalmanStream
 from motionrnn.models.smoother import Smoother, stacked_base_params
 
 EPS = 1e-8      # the clamp of qnormalize
 MASKED = -1e4   # the logit of a candidate frame that a view does not hold (Smoother._gate)
+
+
+@njit(cache=True)
+def _read_views(view_a, view_b, views, units, norm_error):
+    """Both views (J, 4) into the input buffer views (4, 2, J), their unit quaternions into units
+    (4, 2, J) and, where norm_error (2, J) is not empty, |norm - 1| there."""
+    for v in range(2):
+        view = view_a if v == 0 else view_b
+        for j in range(view.shape[0]):
+            squares = 0.0
+            for c in range(4):
+                views[c, v, j] = view[j, c]
+                squares += views[c, v, j] * views[c, v, j]
+            norm = math.sqrt(squares)
+            if norm_error.size:
+                norm_error[v, j] = abs(norm - 1.0)
+            norm = max(norm, EPS)
+            for c in range(4):
+                units[c, v, j] = views[c, v, j] / norm
+
+
+@njit(cache=True)
+def _sign_free_l1(x, y, j):
+    """min(|x - y|_1, |x + y|_1) of column j of two (4, J) arrays: q and -q are one rotation."""
+    minus, plus = 0.0, 0.0
+    for c in range(4):
+        minus += abs(x[c, j] - y[c, j])
+        plus += abs(x[c, j] + y[c, j])
+    return min(minus, plus)
+
+
+@njit(cache=True)
+def _pair_cues(units, before, jump, disagreement):
+    """reliability_features' jumps (2, J: each unit view (4, 2, J) from its previous frame) and
+    disagreement (J: view A from view B)."""
+    for j in range(units.shape[2]):
+        jump[0, j] = _sign_free_l1(units[:, 0], before[:, 0], j)
+        jump[1, j] = _sign_free_l1(units[:, 1], before[:, 1], j)
+        disagreement[j] = _sign_free_l1(units[:, 0], units[:, 1], j)
+
+
+@njit(cache=True)
+def _base_cues(estimates, units, base_inputs, bases, distances):
+    """The bases' estimates (S, J, 4) as inputs (S, J, 4) and gate candidates (4, S, J), and their
+    distances (S, 2, J) from the unit views (4, 2, J)."""
+    for k in range(estimates.shape[0]):
+        for j in range(estimates.shape[1]):
+            for c in range(4):
+                base_inputs[k, j, c] = bases[c, k, j] = estimates[k, j, c]
+            for v in range(2):
+                distances[k, v, j] = _sign_free_l1(units[:, v], bases[:, k], j)
+
+
+@njit(cache=True)
+def _lstm_cell(gates, c, h):
+    """The new cell state c and output h from the gates' pre-activations (4 H: i, f, o with halved
+    rows, then g): each sigmoid as 0.5 * tanh(z / 2) + 0.5."""
+    hidden = len(h)
+    for k in range(hidden):
+        i = 0.5 * math.tanh(gates[k]) + 0.5
+        f = 0.5 * math.tanh(gates[hidden + k]) + 0.5
+        o = 0.5 * math.tanh(gates[2 * hidden + k]) + 0.5
+        c[k] = i * math.tanh(gates[3 * hidden + k]) + f * c[k]
+        h[k] = o * math.tanh(c[k])
+
+
+@njit(cache=True)
+def _fuse(candidates, logits, held, correction, out):
+    """Smoother._gate of one frame: softmax weights over the unit candidates (4, C, J) from the
+    logits (C, J), those of candidates not held (C,) masked, each signed by its candidate's dot
+    with the most trusted one; their normalised sum plus the correction (4, J), normalised, in the
+    sign of the most trusted candidate: out (J, 4)."""
+    count, joints = logits.shape
+    weights, estimate = np.empty(count), np.empty(4)
+    for j in range(joints):
+        peak = -np.inf
+        for k in range(count):
+            if not held[k]:
+                logits[k, j] = MASKED
+            peak = max(peak, logits[k, j])
+        trusted, largest = 0, -1.0
+        for k in range(count):  # the softmax up to its sum, which normalising the mean removes
+            weights[k] = math.exp(logits[k, j] - peak)
+            if weights[k] > largest:
+                trusted, largest = k, weights[k]
+        estimate[:] = 0.0
+        for k in range(count):
+            dot = 0.0
+            for c in range(4):
+                dot += candidates[c, k, j] * candidates[c, trusted, j]
+            weight = -weights[k] if dot < 0 else weights[k]
+            for c in range(4):
+                estimate[c] += weight * candidates[c, k, j]
+        for step in range(2):  # normalise; add the correction and normalise again
+            norm = max(math.sqrt(estimate[0] ** 2 + estimate[1] ** 2 + estimate[2] ** 2 + estimate[3] ** 2), EPS)
+            for c in range(4):
+                estimate[c] = estimate[c] / norm + (correction[c, j] if step == 0 else 0.0)
+        dot = 0.0
+        for c in range(4):
+            dot += estimate[c] * candidates[c, trusted, j]
+        for c in range(4):
+            out[j, c] = -estimate[c] if dot < 0 else estimate[c]
 
 
 def _normalize(q: np.ndarray, sq: np.ndarray, norm: np.ndarray) -> None:
@@ -32,11 +138,10 @@ def _normalize(q: np.ndarray, sq: np.ndarray, norm: np.ndarray) -> None:
 
 
 class _LSTMLayer:
-    """Gate rows reordered (i, f, o, g) and the sigmoid rows halved: one tanh over all gates gives
-    each sigmoid as 0.5 * tanh(z / 2) + 0.5. The layer's input and hidden state are adjacent in the
-    stepper's buffer (``view``), so one product [W_ih W_hh] @ [x; h] gives every gate; the bias is
-    a column of it where the view holds a constant 1 (``bias_at``). The cell state follows g, so
-    that one product [i, f] * [g, c] gives both terms of the new cell state."""
+    """Gate rows reordered (i, f, o, g) and the sigmoid rows halved (see _lstm_cell). The layer's
+    input and hidden state are adjacent in the stepper's buffer (``view``), so one product
+    [W_ih W_hh] @ [x; h] gives every gate; the bias is a column of it where the view holds a
+    constant 1 (``bias_at``)."""
 
     def __init__(self, w_ih, w_hh, b_ih, b_hh, view, h, bias_at: int | None, dtype):
         hidden = len(h)
@@ -49,12 +154,7 @@ class _LSTMLayer:
         self.weight = np.ascontiguousarray(weight, dtype=dtype)
         self.bias = None if bias_at is not None else bias.astype(dtype)
         self.view, self.h = view, h
-        self.cells = np.zeros(5 * hidden, dtype)  # i f o g c
-        self.gates, self.sigmoids = self.cells[: 4 * hidden], self.cells[: 3 * hidden]
-        self.input_forget, self.g_c = self.cells[: 2 * hidden], self.cells[3 * hidden :]
-        self.o, self.c = self.cells[2 * hidden : 3 * hidden], self.cells[4 * hidden :]
-        self.terms, self.tmp = np.zeros(2 * hidden, dtype), np.zeros(hidden, dtype)
-        self.input_term, self.forget_term = self.terms[:hidden], self.terms[hidden:]
+        self.gates, self.c = np.zeros(4 * hidden, dtype), np.zeros(hidden, dtype)
 
     def reset(self, h0, c0):
         self.h[:], self.c[:] = h0, c0
@@ -63,13 +163,7 @@ class _LSTMLayer:
         np.dot(self.weight, self.view, out=self.gates)
         if self.bias is not None:
             np.add(self.gates, self.bias, out=self.gates)
-        np.tanh(self.gates, out=self.gates)
-        np.multiply(self.sigmoids, 0.5, out=self.sigmoids)
-        np.add(self.sigmoids, 0.5, out=self.sigmoids)
-        np.multiply(self.input_forget, self.g_c, out=self.terms)  # i * g, f * c
-        np.add(self.input_term, self.forget_term, out=self.c)
-        np.tanh(self.c, out=self.tmp)
-        np.multiply(self.o, self.tmp, out=self.h)
+        _lstm_cell(self.gates, self.c, self.h)
 
 
 class _GRULayer:
@@ -143,6 +237,8 @@ class StreamingSmoother:
             self.norm_error = b[cue : cue + 2 * joints].reshape(2, joints)
             self.pair_cues = b[cue + 2 * joints : cue + 5 * joints].reshape(3, joints)  # jumps A, B; disagreement
             self.jump, self.disagreement = self.pair_cues[:2], self.pair_cues[2]
+        else:
+            self.norm_error = np.zeros((0, joints), self.dtype)  # none: _read_views skips it
         # Each causal base as the module reads it: the estimate (J, 4), then its sign-free L1
         # distance from each unit view (2, J); the filters run in float64, as the module's.
         self.fps, self.base_params = model.fps, model.base_params
@@ -188,17 +284,15 @@ class StreamingSmoother:
         self.candidates = np.zeros((4, candidates, joints), self.dtype)  # the tapped views, then the bases
         self.tapped = self.candidates[:, : 2 * len(self.taps)].reshape(4, len(self.taps), 2, joints)
         self.bases = self.candidates[:, 2 * len(self.taps) :]
-        self.arange = np.arange(joints)
-        d = self.dtype
-        self.sq2, self.norm2 = np.zeros((4, 2, joints), d), np.zeros((2, joints), d)
-        self.pairs = np.zeros((2, 4, 3, joints), d)  # [unit A, B, A] against [previous A, B, unit B]
-        self.pair_diff, self.pair_other = np.zeros((4, 3, joints), d), np.zeros((3, joints), d)
-        self.base_diff = np.zeros((4, len(self.base_params), 2, joints), d)
-        self.base_other = np.zeros((len(self.base_params), 2, joints), d)
-        self.sq, self.norm, self.estimate = np.zeros((4, joints), d), np.zeros(joints, d), np.zeros((4, joints), d)
-        self.by_candidate = np.zeros((4, candidates, joints), d)
-        self.weights, self.dots = np.zeros((candidates, joints), d), np.zeros((candidates, joints), d)
-        self.peak, self.total = np.zeros(joints, d), np.zeros(joints, d)
+        # the candidates each frame may hold (those of the bases always)
+        self.held = np.ones(candidates, bool)
+        # the filter's frame: both views once per parameter set (2, 1 frame, sets * J, 4), their flags, its output
+        columns = len(self.base_params) * joints
+        self.stream_views, self.stream_valid = np.zeros((2, 1, columns, 4)), np.zeros((2, 1, columns), bool)
+        self.stream_out = np.zeros((1, columns, 4))
+        d = self.dtype  # scratch of the mean fusion
+        self.other, self.sq, self.norm, self.estimate = (np.zeros((4, joints), d), np.zeros((4, joints), d),
+                                                         np.zeros(joints, d), np.zeros((4, joints), d))
         self.reset()
 
     def reset(self):
@@ -215,20 +309,10 @@ class StreamingSmoother:
              out: np.ndarray | None = None) -> np.ndarray:
         valid_a, valid_b = bool(valid_a), bool(valid_b)
         slot = self.frame % self.slots
-        views = self.views
-        np.copyto(views[:, 0], view_a.T)  # the raw views are inputs, whether held or not
-        np.copyto(views[:, 1], view_b.T)
-        np.multiply(views, views, out=self.sq2)
-        np.add.reduce(self.sq2, axis=0, out=self.norm2)
-        np.sqrt(self.norm2, out=self.norm2)
-        if self.features:
-            np.subtract(self.norm2, 1.0, out=self.norm_error)
-            np.abs(self.norm_error, out=self.norm_error)
-        np.maximum(self.norm2, EPS, out=self.norm2)
+        # the raw views are inputs, whether held or not
+        _read_views(view_a, view_b, self.views, self.units[:, slot], self.norm_error)
         if self.features:
             self._cues(slot, valid_a, valid_b)
-        else:
-            np.divide(views, self.norm2, out=self.units[:, slot])
         if self.use_masks:
             self.masks[0], self.masks[1] = valid_a, valid_b
         self.valid[slot] = (valid_a, valid_b)
@@ -248,27 +332,13 @@ class StreamingSmoother:
         return out
 
     def _cues(self, slot, valid_a, valid_b):
-        """The unit views of this frame, and reliability_features written into the input buffer:
-        the jumps and the disagreement are one sign-free L1 distance of three pairs."""
-        units, previous = self.pairs[0], self.pairs[1]
-        np.divide(self.views, self.norm2, out=units[:, :2])
-        np.copyto(self.units[:, slot], units[:, :2])
-        np.copyto(units[:, 2], units[:, 0])
+        """reliability_features of this frame, written into the input buffer."""
         if self.frame == 0:  # no frame before: each view is its own previous frame
-            np.copyto(previous[:, :2], units[:, :2])
-            held_a, held_b = valid_a, valid_b
+            before, held_a, held_b = slot, valid_a, valid_b
         else:
-            np.copyto(previous[:, :2], self.units[:, (slot - 1) % self.slots])
-            held_a, held_b = self.valid[(slot - 1) % self.slots]
-        np.copyto(previous[:, 2], units[:, 1])
-        diff, cues = self.pair_diff, self.pair_cues
-        np.subtract(units, previous, out=diff)
-        np.abs(diff, out=diff)
-        np.add.reduce(diff, axis=0, out=cues)
-        np.add(units, previous, out=diff)
-        np.abs(diff, out=diff)
-        np.add.reduce(diff, axis=0, out=self.pair_other)
-        np.minimum(cues, self.pair_other, out=cues)
+            before = (slot - 1) % self.slots
+            held_a, held_b = self.valid[before]
+        _pair_cues(self.units[:, slot], self.units[:, before], self.jump, self.disagreement)
         if not valid_a:
             self.norm_error[0] = 1.0
         if not valid_b:
@@ -283,23 +353,17 @@ class StreamingSmoother:
     def _bases(self, view_a, view_b, valid_a, valid_b, slot):
         """The bases' estimates of this frame (one filter over the joints repeated per parameter
         set): inputs, their distances from the unit views, and gate candidates."""
-        sets = len(self.base_params)
-        estimates = self.stream.step(np.tile(view_a, (sets, 1)), np.tile(view_b, (sets, 1)), valid_a, valid_b)
-        estimates = estimates.reshape(sets, self.joints, 4)
-        np.copyto(self.base_inputs, estimates)
-        np.copyto(self.bases, estimates.transpose(2, 0, 1))
-        units, bases, diff, other = self.units[:, slot, None], self.bases[:, :, None], self.base_diff, self.base_other
-        np.subtract(units, bases, out=diff)
-        np.abs(diff, out=diff)
-        np.add.reduce(diff, axis=0, out=self.base_distances)
-        np.add(units, bases, out=diff)
-        np.abs(diff, out=diff)
-        np.add.reduce(diff, axis=0, out=other)
-        np.minimum(self.base_distances, other, out=self.base_distances)
+        by_set = self.stream_views.reshape(2, -1, self.joints, 4)  # (2, sets, J, 4): frame 0 of each view
+        np.copyto(by_set[0], view_a)
+        np.copyto(by_set[1], view_b)
+        self.stream_valid[0], self.stream_valid[1] = valid_a, valid_b
+        self.stream.advance(self.stream_views, self.stream_valid, out=self.stream_out)
+        _base_cues(self.stream_out.reshape(-1, self.joints, 4), self.units[:, slot], self.base_inputs, self.bases,
+                   self.base_distances)
 
     def _mean(self, valid_a, valid_b, out):
         """qnormalize(correction + sign_aligned_mean(views)) of this frame."""
-        a, b, mean, other = self.views[:, 0], self.views[:, 1], self.estimate, self.sq2[:, 0]
+        a, b, mean, other = self.views[:, 0], self.views[:, 1], self.estimate, self.other
         if not (valid_a or valid_b):
             mean[:] = 0.0
             mean[0] = 1.0
@@ -319,32 +383,9 @@ class StreamingSmoother:
         np.copyto(out, mean.T)
 
     def _gate(self, slot, out):
-        """Smoother._gate of this frame: softmax weights over the unit candidates, signs taken
-        from the most trusted one."""
-        candidates, logits, weights, by_candidate = self.candidates, self.logits, self.weights, self.by_candidate
+        """Smoother._gate of this frame (_fuse), its candidates the unit views at the taps (those
+        of frames a view did not hold masked), then the bases."""
         np.take(self.units, self.candidate_slots[slot], axis=1, out=self.tapped, mode="clip")
         for k, frame_slot in enumerate(self.candidate_slots[slot]):
-            held_a, held_b = self.valid[frame_slot]
-            if not held_a:
-                logits[2 * k] = MASKED
-            if not held_b:
-                logits[2 * k + 1] = MASKED
-        np.maximum.reduce(logits, axis=0, out=self.peak)
-        np.subtract(logits, self.peak, out=weights)
-        np.exp(weights, out=weights)  # the softmax up to its sum per joint, which normalising the mean removes
-        trusted = candidates[:, weights.argmax(axis=0), self.arange]
-        np.multiply(candidates, trusted[:, None], out=by_candidate)
-        # Each weight takes the sign of its dot product (copysign): a sum started at +0.0 never
-        # ends at -0.0, so that a zero dot keeps the weight positive, as where(dot < 0, -w, w).
-        np.add.reduce(by_candidate, axis=0, out=self.dots, initial=0.0)
-        np.copysign(weights, self.dots, out=weights)
-        np.multiply(candidates, weights, out=by_candidate)
-        estimate = self.estimate
-        np.add.reduce(by_candidate, axis=1, out=estimate)
-        _normalize(estimate, self.sq, self.norm)
-        np.add(estimate, self.correction, out=estimate)
-        _normalize(estimate, self.sq, self.norm)
-        np.multiply(estimate, trusted, out=self.sq)
-        np.add.reduce(self.sq, axis=0, out=self.norm, initial=0.0)
-        np.copysign(1.0, self.norm, out=self.norm)
-        np.multiply(estimate.T, self.norm[:, None], out=out)
+            self.held[2 * k : 2 * k + 2] = self.valid[frame_slot]
+        _fuse(self.candidates, self.logits, self.held, self.correction, out)
