@@ -3,7 +3,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from motionrnn.baselines import filters
-from motionrnn.baselines.kalman import kalman_forward, kalman_rts
+from motionrnn.baselines.kalman import KalmanStream, kalman_forward, kalman_rts
 
 FPS = 25.0
 PARAMS = {"q": 10.0, "r": 0.01, "gate": 4.0}
@@ -97,3 +97,15 @@ def test_the_forward_filter_does_not_look_ahead(rng, case):
     before = kalman_forward(a, b, valid, valid, FPS, **PARAMS)
     after = kalman_forward(changed, b, valid, valid, FPS, **PARAMS)
     assert np.allclose(before[:150], after[:150]) and not np.allclose(before[150:], after[150:])
+
+
+def test_a_stream_fed_frame_by_frame_or_in_chunks_equals_the_whole_motion(rng, case):
+    clean, a, b, valid = case
+    a = noisy(rng, clean, spikes=0.05)  # lost tracking, so that the gate and restarts act
+    valid_b = rng.random(len(clean)) > 0.1
+    whole = kalman_forward(a, b, valid, valid_b, FPS, **PARAMS, norm_tolerance=0.2)
+    by_frame = KalmanStream(FPS, **PARAMS, norm_tolerance=0.2)
+    frames = np.stack([by_frame.step(a[t], b[t], valid[t], valid_b[t]) for t in range(len(a))])
+    chunks = KalmanStream(FPS, **PARAMS, norm_tolerance=0.2)
+    parts = [chunks.run(a[s], b[s], valid[s], valid_b[s]) for s in (slice(0, 7), slice(7, 150), slice(150, None))]
+    assert np.array_equal(frames, whole) and np.array_equal(np.concatenate(parts), whole)
