@@ -160,6 +160,7 @@ def test_ddp_with_two_cpu_processes(smoke_pipeline):
 
 def test_evaluate_smoother_stage_writes_reports_and_logs_to_the_models_run(smoke_pipeline, monkeypatch):
     root, cfg = smoke_pipeline
+    from motionrnn.io.views import load_noisy_set
     from motionrnn.stages import evaluate_smoother
 
     train(parse(cfg), "smoother", root / "models" / "smoother", root / "reports" / "train" / "smoother.json")
@@ -179,7 +180,13 @@ def test_evaluate_smoother_stage_writes_reports_and_logs_to_the_models_run(smoke
                                  key=lambda m: realistic["methods"][m][metric])
         assert c["low"] <= c["mean_difference"] <= c["high"]
     assert set(json.loads((out / "limitation.json").read_text())["lstm"]) == {"view_b_noise", "view_b_missing"}
-    assert "Test motions:" in (out / "table.md").read_text()
+    for report in (metrics, realistic):
+        assert set(report["imprecision_only"]) == {"view_mean", "kalman_rts"}
+        assert set(report["bias_floor"]) == set(report["imprecision_only"]["kalman_rts"])
+    table = (out / "table.md").read_text()
+    assert "Test motions:" in table and table.count("What smoothing over time removes") == 2
+    tuned = sum(len(load_noisy_set(root / cfg["paths"]["noisy"] / f"{s}.npz")[0]) for s in ("train", "validation"))
+    assert f"training and validation splits ({tuned} motions" in table
     for figure in ("per_motion_l1.png", "l1_distribution.png", "frames.png"):
         assert (out / figure).read_bytes()[:4] == b"\x89PNG"
     run_id = json.loads((root / "reports" / "train" / "smoother.json").read_text())["mlflow_run_id"]

@@ -31,8 +31,11 @@ def _views(a: NoisyView, b: NoisyView):
 
 
 # q: acceleration spectral density (components^2 / s^3); r: measurement noise (components);
-# gate: Mahalanobis distance beyond which a view is dropped for a frame and joint.
-KALMAN_GRID = {"q": [10.0, 100.0], "r": [0.005, 0.01, 0.02], "gate": [3.0, 5.0], "norm_tolerance": [0.2]}
+# gate: Mahalanobis distance beyond which a view is dropped for a frame and joint; norm_tolerance:
+# a view's |norm - 1| beyond which it is dropped. Wide on purpose: on CMU at 25 fps the best L1
+# lies at q = 1000 (hardly any smoothing), the best acceleration error at q <= 10.
+KALMAN_GRID = {"q": [1.0, 10.0, 100.0, 1000.0, 10000.0], "r": [0.005, 0.02, 0.05, 0.1], "gate": [3.0, 10.0, 20.0],
+               "norm_tolerance": [0.03, 0.2]}
 
 CLASSICAL: dict[str, tuple[Method, dict[str, list]]] = {
     "median_mean": (lambda a, b, fps, size: filters.fuse(filters.median(a.rotations, size), filters.median(b.rotations, size),
@@ -65,25 +68,33 @@ FIXED: dict[str, Method] = {
 }
 
 
-def choose_parameters(validation: NoisySet, fps: float, metric: str | tuple[str, ...] = "l1",
+def joined(*sets: NoisySet) -> NoisySet:
+    """Several sets of motions as one (names must not repeat)."""
+    names = [n for s in sets for n in s.names]
+    if len(set(names)) != len(names):
+        raise ValueError(f"motions in more than one set: {sorted({n for n in names if names.count(n) > 1})}")
+    return NoisySet(names, [c for s in sets for c in s.clean], [v for s in sets for v in s.views])
+
+
+def choose_parameters(tuning: NoisySet, fps: float, metric: str | tuple[str, ...] = "l1",
                       skeletons: dict[str, Skeleton] | None = None, unit_mm: float = 1.0) -> dict:
-    """Per classical method, the grid point with the lowest mean of ``metric`` on the validation
-    split: {method: params}. With a tuple of metrics, {metric: {method: params}}, each grid point
+    """Per classical method, the grid point with the lowest mean of ``metric`` over the motions of
+    ``tuning``: {method: params}. With a tuple of metrics, {metric: {method: params}}, each grid point
     run once per motion. The position metrics need ``skeletons`` (motion name -> Skeleton)."""
     metrics = (metric,) if isinstance(metric, str) else tuple(metric)
     unknown = [m for m in metrics if m not in METRICS]
     if unknown:
         raise ValueError(f"unknown metric(s) {unknown}; known: {list(METRICS)}")
     positions = any(m in ("mpjpe_mm", "accel_error") for m in metrics)
-    if positions and (skeletons is None or any(n not in skeletons for n in validation.names)):
-        raise ValueError("the position metrics need a skeleton for every validation motion")
+    if positions and (skeletons is None or any(n not in skeletons for n in tuning.names)):
+        raise ValueError("the position metrics need a skeleton for every tuning motion")
     chosen = {m: {} for m in metrics}
     for name, (method, grid) in CLASSICAL.items():
         best = {m: (np.inf, None) for m in metrics}
         for values in itertools.product(*grid.values()):
             params = dict(zip(grid, values))
             scores = {m: [] for m in metrics}
-            for motion, clean, (a, b) in zip(validation.names, validation.clean, validation.views):
+            for motion, clean, (a, b) in zip(tuning.names, tuning.clean, tuning.views):
                 est = method(a, b, fps, **params)
                 values = {"l1": l1_distance(est, clean), "geodesic_deg": geodesic_deg(est, clean)}
                 if positions:
@@ -158,6 +169,23 @@ def bias_floor(data: NoisySet, noise: NoiseConfig, seed: int, skeletons: dict[st
     biased = synthesize_set(data.names, data.clean, bias, seed)
     rows, _ = evaluate_set(biased, {"bias_floor": lambda a, b: FIXED["view_mean"](a, b, 0.0)}, skeletons, unit_mm)
     return summarize(rows)["bias_floor"]
+
+
+def imprecision_only(data: NoisySet, noise: NoiseConfig, seed: int, skeletons: dict[str, Skeleton], unit_mm: float,
+                     fps: float, rts_params: dict[str, dict]) -> dict[str, dict[str, float]]:
+    """What smoothing over time removes of the imprecision alone: the clean motions of ``data``
+    with ``noise``'s imprecision only (no bias, lost tracking, dead views or dropped frames), and
+    per metric the views' per-frame mean and the RTS smoother with that metric's parameters
+    ``rts_params[metric]``. Where a motion changes more from frame to frame than its imprecision,
+    a filter over time gains little on the per-frame mean."""
+    jitter = dataclasses.replace(noise, bias_mean=0.0, bias_std=0.0, p=0.0, dead_view_fraction=0.0,
+                                 dropped_frame_p=0.0)
+    noisy = synthesize_set(data.names, data.clean, jitter, seed)
+    rts = CLASSICAL["kalman_rts"][0]
+    per_metric = {("kalman_rts", m): (lambda a, b, p=p: rts(a, b, fps, **p)) for m, p in rts_params.items()}
+    rows, _ = evaluate_set(noisy, {"view_mean": lambda a, b: FIXED["view_mean"](a, b, fps)}, skeletons, unit_mm,
+                           per_metric)
+    return summarize(rows)
 
 
 def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:

@@ -12,7 +12,7 @@ from motionrnn.config import get
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.noise import synthesize_set
 from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, bias_floor, choose_parameters,
-                                            dead_view_limitation, evaluate_set, plot_frames, plot_l1_distribution,
+                                            dead_view_limitation, evaluate_set, imprecision_only, joined, plot_frames, plot_l1_distribution,
                                             plot_per_motion_l1, rows_csv, summarize)
 from motionrnn.evaluation.statistics import paired_comparison
 from motionrnn.inference import smooth_views
@@ -61,12 +61,23 @@ def summary_table(summary: dict, learned: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _values(values: dict) -> str:
+    return ", ".join(f"{METRIC_LABELS[m]} {values[m]:.3f}" if m == "l1" else f"{METRIC_LABELS[m]} {values[m]:.2f}"
+                     for m in METRICS)
+
+
 def floor_line(floor: dict) -> str:
     return ("Floor of smoothing over time alone: the views' plain mean when they carry this noise's per-motion "
-            "bias only (no imprecision, lost tracking, dead views or dropped frames): "
-            + ", ".join(f"{METRIC_LABELS[m]} {floor[m]:.3f}" if m == "l1" else f"{METRIC_LABELS[m]} {floor[m]:.2f}"
-                        for m in METRICS)
-            + ". The bias is constant over a motion: only a prior on poses removes it.\n")
+            f"bias only (no imprecision, lost tracking, dead views or dropped frames): {_values(floor)}. "
+            "The bias is constant over a motion: only a prior on poses removes it.\n")
+
+
+def imprecision_line(jitter: dict) -> str:
+    mean, rts = jitter["view_mean"], jitter["kalman_rts"]
+    return ("What smoothing over time removes of this noise's imprecision alone (no bias, lost tracking, dead views "
+            f"or dropped frames): the views' per-frame mean {_values(mean)}; the RTS smoother (parameters chosen on "
+            f"the tuning motions per metric) {_values(rts)}, i.e. "
+            + ", ".join(f"{rts[m] / mean[m] - 1:+.0%}" for m in METRICS) + " on the four metrics.\n")
 
 
 def _comparisons(rows: list[dict], summary: dict, learned: dict, seed: int) -> list[dict]:
@@ -103,8 +114,8 @@ def comparison_table(comparisons: list[dict]) -> str:
 def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     """Every method on the whole test motions under the paper's noise (the views of
     synthesize_noise) and the realistic noise (``evaluation.realistic_noise``, drawn here with the
-    same seed), classical parameters chosen on the validation split under the same noise, for the
-    trained smoothers under paths.models; written to paths.reports/smoothing. Returns that folder
+    same seed), classical parameters chosen on the training and validation splits together under the
+    same noise, for the trained smoothers under paths.models; written to paths.reports/smoothing. Returns that folder
     and the flat metrics."""
     dataset, seed = get(cfg, "dataset"), get(cfg, "seed")
     realistic = NoiseConfig.from_dict(get(cfg, "evaluation.realistic_noise"), "evaluation.realistic_noise")
@@ -114,28 +125,30 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     fps, unit_mm = motions[0].fps, float(dataset.get("unit_mm", 1.0))
     noisy = Path(get(cfg, "paths.noisy"))
     test, _ = load_noisy_set(noisy / "test.npz")
-    validation, _ = load_noisy_set(noisy / "validation.npz")
+    # A classical method learns nothing from the training motions: tuning it on them too makes its
+    # parameters less a chance of the few validation motions (on CMU, 5 of them chose worse ones).
+    tuning = joined(*(load_noisy_set(noisy / f"{split}.npz")[0] for split in ("train", "validation")))
     learned = learned_methods(cfg)
     out = Path(get(cfg, "paths.reports")) / "smoothing"
     forms = {
-        "paper": ("the paper's noise", test, validation, paper),
+        "paper": ("the paper's noise", test, tuning, paper),
         "realistic": ("realistic noise (" + ", ".join(f"{k} {v}" for k, v in get(cfg, "evaluation.realistic_noise").items()
                                                        if v != getattr(NoiseConfig(), k)) + ")",
                       synthesize_set(test.names, test.clean, realistic, seed),
-                      synthesize_set(validation.names, validation.clean, realistic, seed), realistic),
+                      synthesize_set(tuning.names, tuning.clean, realistic, seed), realistic),
     }
     text = [f"# Smoothing on the test split of {dataset['name']} ({len(test)} whole motions)\n\n"
             f"Test motions: {', '.join(test.names)}.\n\n"
-            "Classical parameters are chosen on the validation split under the same noise, separately for each "
-            "metric: each column shows a method with the parameters that minimise that column's metric. The learned "
+            f"Classical parameters are chosen on the training and validation splits ({len(tuning)} motions; a classical "
+            "method learns nothing from them) under the same noise, separately for each metric: each column shows a method with the parameters that minimise that column's metric. The learned "
             "models are one checkpoint each (chosen on validation). Paired differences are learned minus the best "
             "classical method on that metric (the best causal one for the online model), per test motion; the "
             "interval is a 95% percentile bootstrap of their mean over motions.\n"]
     metrics, csv_rows = {}, []
     first_estimates = None
     with_classical = bool(get(cfg, "evaluation.classical"))
-    for key, (title, test_set, val_set, noise) in forms.items():
-        chosen = choose_parameters(val_set, fps, METRICS, skeletons, unit_mm) if with_classical else {}
+    for key, (title, test_set, tuning_set, noise) in forms.items():
+        chosen = choose_parameters(tuning_set, fps, METRICS, skeletons, unit_mm) if with_classical else {}
         methods = {name: (lambda a, b, f=f: f(a, b, fps)) for name, f in FIXED.items()}
         per_metric = {}
         for name, (method, _) in CLASSICAL.items() if with_classical else ():
@@ -145,18 +158,22 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
             methods[name] = smooth
         rows, estimates = evaluate_set(test_set, methods, skeletons, unit_mm, per_metric)
         summary, floor = summarize(rows), bias_floor(test_set, noise, seed, skeletons, unit_mm)
+        limits = {"bias_floor": floor}
+        if with_classical:
+            limits["imprecision_only"] = imprecision_only(test_set, noise, seed, skeletons, unit_mm, fps,
+                                                          {m: chosen[m]["kalman_rts"] for m in METRICS})
         comparisons = _comparisons(rows, summary, learned, seed) if with_classical else []
         for r in rows:
             csv_rows.append({"noise": key, **r})
         write_text(out / f"metrics_{key}.json" if key != "paper" else out / "metrics.json",
-                   json.dumps({"methods": summary, "bias_floor": floor, "comparisons": _by_model(comparisons)},
-                              indent=2) + "\n")
+                   json.dumps({"methods": summary, **limits, "comparisons": _by_model(comparisons)}, indent=2) + "\n")
         text += [f"\n## {title}\n\n", summary_table(summary, list(learned)), "\n", floor_line(floor)]
         if with_classical:
-            text += ["\n", comparison_table(comparisons), "\nParameters chosen per metric: "
+            text += ["\n", imprecision_line(limits["imprecision_only"]), "\n", comparison_table(comparisons),
+                     "\nParameters chosen per metric: "
                      + "; ".join(f"{metric}: " + ", ".join(f"{k} {v}" for k, v in chosen[metric].items())
                                  for metric in METRICS) + "\n"]
-        metrics.update(flat_metrics({**summary, "bias_floor": floor}, f"test_{key}" if key != "paper" else "test"))
+        metrics.update(flat_metrics({**summary, **limits}, f"test_{key}" if key != "paper" else "test"))
         if key == "paper":
             first_estimates, paper_rows = estimates, rows
 
