@@ -93,7 +93,7 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
     taps: [0, -1]
 
 evaluation:
-  classical: true          # the smoother's report includes the classical methods (tuned on validation);
+  classical: true          # the smoother's report includes the classical methods (tuned on validation and training motions);
                            #   sweep jobs that compare learned models only may turn it off
   predictors: [predictor, predictor_gru]  # folders under paths.models whose best.ckpt is a measured row of
                                          #   reports/prediction, named by its cell (add each to the stage's deps)

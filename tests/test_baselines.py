@@ -119,41 +119,44 @@ def test_bias_floor_is_the_error_of_the_bias_alone(rng):
     assert unbiased["l1"] < 1e-6 and unbiased["mpjpe_mm"] < 1e-4  # no bias: the views are the motion
 
 
-def test_imprecision_only_measures_what_smoothing_over_time_removes(rng):
+def test_imprecision_only_measures_what_smoothing_over_time_removes(rng, monkeypatch):
     from motionrnn.data.noise_config import NoiseConfig
     from motionrnn.data.noise import synthesize_set
-    from motionrnn.evaluation.smoothing import METRICS, imprecision_only
+    from motionrnn.evaluation import smoothing
 
-    skeletons = {n: Skeleton(["a", "b", "c"], np.array([-1, 0, 1]), np.eye(3)) for n in ("slow", "jerky")}
+    grid = {"q": [1.0, 1e6], "r": [0.02], "gate": [20.0], "norm_tolerance": [None]}  # smooth hard, or hardly
+    monkeypatch.setitem(smoothing.CLASSICAL, "kalman_rts", (smoothing.CLASSICAL["kalman_rts"][0], grid))
+    skeletons = {n: Skeleton(["a", "b", "c"], np.array([-1, 0, 1]), np.eye(3)) for n in ("slow", "jerky", "tune")}
     slow = smooth_motion(200, 3)
     jerky = qnormalize(slow + rng.normal(scale=0.3, size=slow.shape))  # a new pose every frame: nothing to smooth
-    heavy = {m: {"q": 1.0, "r": 0.02, "gate": 20.0, "norm_tolerance": None} for m in METRICS}
     noise = NoiseConfig(imprecision_mean=0.02, imprecision_std=0.0, p=0.3, bias_mean=0.05, dead_view_fraction=0.5,
                         dropped_frame_p=0.2)
-    data = synthesize_set(["slow", "jerky"], [slow, jerky], noise, seed=0)
     out = {}
-    for name in ("slow", "jerky"):
-        one = synthesize_set([name], [data.clean[data.names.index(name)]], noise, seed=0)
-        out[name] = imprecision_only(one, noise, 0, skeletons, 1.0, 25.0, heavy)
+    for name, clean in (("slow", slow), ("jerky", jerky)):
+        test, tuning = synthesize_set([name], [clean], noise, 0), synthesize_set(["tune"], [clean], noise, 1)
+        out[name] = smoothing.imprecision_only(test, tuning, noise, 0, skeletons, 1.0, 25.0)
     for metric in ("geodesic_deg", "mpjpe_mm"):
         assert out["slow"]["kalman_rts"][metric] < 0.6 * out["slow"]["view_mean"][metric]  # smooth: much removed
-        assert out["jerky"]["kalman_rts"][metric] > out["jerky"]["view_mean"][metric]      # jerky: smoothing hurts
+        # jerky: the tuning chose hardly any smoothing, which gains little
+        assert out["jerky"]["kalman_rts"][metric] > 0.9 * out["jerky"]["view_mean"][metric]
     # bias, lost tracking, dead views and drops play no part
     plain = NoiseConfig(imprecision_mean=0.02, imprecision_std=0.0, p=0.0, bias_mean=0.0, bias_std=0.0)
-    same = imprecision_only(synthesize_set(["slow"], [slow], plain, 0), plain, 0, skeletons, 1.0, 25.0, heavy)
+    same = smoothing.imprecision_only(synthesize_set(["slow"], [slow], plain, 0), synthesize_set(["tune"], [slow], plain, 1),
+                                      plain, 0, skeletons, 1.0, 25.0)
     assert same == out["slow"]
 
 
-def test_joined_sets_keep_every_motion_once(rng):
-    import pytest
-
+def test_tuning_set_is_validation_then_training_motions_within_the_frame_budget():
     from motionrnn.data.noise_config import NoiseConfig
     from motionrnn.data.noise import synthesize_set
-    from motionrnn.evaluation.smoothing import joined
+    from motionrnn.evaluation.smoothing import tuning_set
 
-    clean = [smooth_motion(20, 2), smooth_motion(30, 2)]
-    one, two = (synthesize_set([n], [c], NoiseConfig(), 0) for n, c in zip(("m0", "m1"), clean))
-    both = joined(one, two)
-    assert both.names == ["m0", "m1"] and both.clean[1] is two.clean[0] and both.views[0] is one.views[0]
-    with pytest.raises(ValueError, match="m0"):
-        joined(one, both)
+    def motions(names, frames):
+        return synthesize_set(names, [smooth_motion(n, 2) for n in frames], NoiseConfig(), 0)
+
+    validation, train = motions(["v0"], [30]), motions(["t0", "t1", "t2"], [20, 40, 10])
+    assert tuning_set(validation, train, 1000).names == ["v0", "t0", "t1", "t2"]
+    capped = tuning_set(validation, train, 60)
+    assert capped.names == ["v0", "t0"]  # t1 would pass the budget: training motions stop there, in order
+    assert capped.clean[1] is train.clean[0] and capped.views[1] is train.views[0]
+    assert tuning_set(validation, train, 10).names == ["v0"]  # the validation motions always count

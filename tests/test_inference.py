@@ -86,6 +86,33 @@ def test_smooth_round_trip_keeps_the_hierarchy_and_beats_both_views(files, tmp_p
     assert np.allclose(smoothed.root_positions, (a.root_positions + b.root_positions) / 2, atol=1e-5)
 
 
+def test_classical_smoothing_needs_no_model_and_takes_any_skeleton_and_frame_rate(files, tmp_path, capsys):
+    truth, a, b = (read_bvh(files[k]) for k in ("truth", "a", "b"))
+    errors = {}
+    for flags in ([], ["--online"]):
+        out = tmp_path / f"classical{len(flags)}.bvh"
+        main(["smooth", str(files["a"]), str(files["b"]), "-o", str(out), "--classical", *flags])
+        printed = capsys.readouterr().out
+        assert "150 frames at 50 fps" in printed and ("Kalman filter" if flags else "RTS smoother") in printed
+        smoothed = read_bvh(out)
+        assert smoothed.skeleton.same_topology(a.skeleton) and smoothed.fps == 50 and smoothed.num_frames == 150
+        errors[len(flags)] = position_error(smoothed, truth)
+        assert errors[len(flags)] < 0.85 * min(position_error(a, truth), position_error(b, truth))
+        twist = np.abs(np.sum(smoothed.rotations[:, 2] * a.rotations[:, 2], -1))
+        assert not np.allclose(twist, 1.0, atol=1e-6)  # every joint is smoothed, "twist" (no model's) too
+    assert errors[0] < errors[1]  # the RTS smoother reads the future too
+    # online is causal: the first 100 frames do not depend on the 50 after them
+    short = tmp_path / "a_short.bvh"
+    write_bvh(a.take(slice(100)), short)
+    main(["smooth", str(short), str(files["b"]), "-o", str(tmp_path / "short.bvh"), "--classical", "--online"])
+    assert np.allclose(read_bvh(tmp_path / "short.bvh").rotations, read_bvh(tmp_path / "classical1.bvh").rotations[:100],
+                       atol=1e-5)
+    with pytest.raises(SystemExit) as exit_info:
+        main(["smooth", str(files["a"]), str(files["b"]), "-o", str(tmp_path / "x.bvh"), "--classical",
+              "--checkpoint", str(files["ckpt"])])
+    assert exit_info.value.code == 2 and "leave out --checkpoint" in capsys.readouterr().err
+
+
 def test_online_equals_offline_for_the_causal_smoother(files):
     trained = load_checkpoint(files["ckpt"], "smoother")
     a, b = read_bvh(files["a"]), read_bvh(files["b"])

@@ -186,7 +186,7 @@ def test_evaluate_smoother_stage_writes_reports_and_logs_to_the_models_run(smoke
     table = (out / "table.md").read_text()
     assert "Test motions:" in table and table.count("What smoothing over time removes") == 2
     tuned = sum(len(load_noisy_set(root / cfg["paths"]["noisy"] / f"{s}.npz")[0]) for s in ("train", "validation"))
-    assert f"training and validation splits ({tuned} motions" in table
+    assert f"validation motions and training motions ({tuned} motions" in table  # every one: a small dataset
     for figure in ("per_motion_l1.png", "l1_distribution.png", "frames.png"):
         assert (out / figure).read_bytes()[:4] == b"\x89PNG"
     run_id = json.loads((root / "reports" / "train" / "smoother.json").read_text())["mlflow_run_id"]

@@ -34,20 +34,32 @@ def _inspect(args: argparse.Namespace) -> None:
 
 
 def _smooth(args: argparse.Namespace) -> None:
-    from motionrnn.inference import load_checkpoint, smooth_motions
+    from motionrnn import inference
     from motionrnn.io import read_motion
     from motionrnn.io.bvh import write_bvh
 
-    checkpoint = args.checkpoint or (ONLINE_SMOOTHER if args.online else OFFLINE_SMOOTHER)
-    out = check_output(args.output, (".bvh",), (args.view_a, args.view_b, checkpoint))
-    trained = load_checkpoint(checkpoint, "smoother")
-    result = smooth_motions(trained, read_motion(args.view_a), read_motion(args.view_b), args.online,
-                            progress=sys.stderr.isatty())
+    mode = "online, frame by frame (latency 1 frame)" if args.online else "offline"
+    if args.classical:
+        if args.checkpoint:
+            raise UserError("--classical smooths without a model: leave out --checkpoint")
+        out = check_output(args.output, (".bvh",), (args.view_a, args.view_b))
+        result = inference.smooth_motions_classical(read_motion(args.view_a), read_motion(args.view_b), args.online)
+        name, params = ("the Kalman filter", inference.CLASSICAL_ONLINE) if args.online else \
+            ("the RTS smoother", inference.CLASSICAL_OFFLINE)
+        smoother = f"{name} ({', '.join(f'{k} {v:g}' for k, v in params.items())}) smoothed every joint of"
+        rate = result.motion.fps
+        mode = "causally (each frame from the frames up to it)" if args.online else mode
+    else:
+        checkpoint = args.checkpoint or (ONLINE_SMOOTHER if args.online else OFFLINE_SMOOTHER)
+        out = check_output(args.output, (".bvh",), (args.view_a, args.view_b, checkpoint))
+        trained = inference.load_checkpoint(checkpoint, "smoother")
+        result = inference.smooth_motions(trained, read_motion(args.view_a), read_motion(args.view_b), args.online,
+                                          progress=sys.stderr.isatty())
+        smoother, rate = "the model smoothed", trained.fps
     write_bvh(result.motion, out)
     speed = result.model_frames / max(result.model_seconds, 1e-9)
-    mode = "online, frame by frame (latency 1 frame)" if args.online else "offline"
-    print(f"{out}: {result.motion.num_frames} frames at {result.motion.fps:g} fps; the model smoothed "
-          f"{result.model_frames} frames at {trained.fps:g} fps {mode}: {speed:.0f} frames/s")
+    print(f"{out}: {result.motion.num_frames} frames at {result.motion.fps:g} fps; {smoother} "
+          f"{result.model_frames} frames at {rate:g} fps {mode}: {speed:.0f} frames/s")
 
 
 def _predict(args: argparse.Namespace) -> None:
@@ -120,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
     smooth.add_argument("--checkpoint", help=f"trained smoother (default: the offline model {OFFLINE_SMOOTHER}, "
                                              f"or with --online the causal one {ONLINE_SMOOTHER})")
     smooth.add_argument("--online", action="store_true", help="frame by frame with carried state, as a live capture")
+    smooth.add_argument("--classical", action="store_true",
+                        help="no trained model: the robust Kalman smoother of both views on every joint, for any "
+                             "skeleton and frame rate (RTS offline, the causal filter with --online)")
     smooth.set_defaults(func=_smooth)
 
     predict = sub.add_parser("predict", help="continue a motion with the trained predictor")

@@ -160,11 +160,9 @@ class Smoothed:
     model_seconds: float   # time spent in the model
 
 
-def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: bool = False,
-                   progress: bool = False) -> Smoothed:
-    """Smooth two recordings of one performance into one motion on view A's hierarchy and frame
-    rate. Joints the model does not see keep view A's rotations; the root position is the mean
-    of the views'. View B is resampled to A's rate when they differ; the longer view is trimmed."""
+def _paired(view_a: Motion, view_b: Motion) -> tuple[Motion, Motion]:
+    """Two recordings of one performance on one skeleton, frame for frame: view B resampled to
+    A's rate when they differ, the longer one trimmed."""
     check_same_skeleton(view_a, view_b)
     if view_b.fps != view_a.fps:
         view_b = resample(view_b, view_a.fps)
@@ -172,18 +170,55 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
     if view_a.num_frames != view_b.num_frames:
         log.warning("%s has %d frames, %s %d: both trimmed to %d", view_a.name, view_a.num_frames, view_b.name,
                     view_b.num_frames, frames)
-    view_a, view_b = view_a.take(slice(frames)), view_b.take(slice(frames))
+    return view_a.take(slice(frames)), view_b.take(slice(frames))
+
+
+def _merged(view_a: Motion, view_b: Motion, smoothed: Motion) -> Motion:
+    """``smoothed``'s joints embedded into view A's hierarchy, the root position the views' mean."""
+    root = (view_a.root_positions + view_b.root_positions) / 2
+    merged = embed_joints(view_a.with_frames(view_a.rotations, root, view_a.fps), smoothed)
+    merged.name = f"{view_a.name}_smoothed"
+    return merged
+
+
+def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: bool = False,
+                   progress: bool = False) -> Smoothed:
+    """Smooth two recordings of one performance into one motion on view A's hierarchy and frame
+    rate. Joints the model does not see keep view A's rotations; the root position is the mean
+    of the views'. View B is resampled to A's rate when they differ; the longer view is trimmed."""
+    view_a, view_b = _paired(view_a, view_b)
     part_a, part_b = model_frames(view_a, trained), model_frames(view_b, trained)
     valid = np.ones(part_a.num_frames, dtype=bool)  # a BVH file holds every frame
     started = time.perf_counter()
     estimate = smooth_views(trained.model, part_a.rotations, part_b.rotations, valid, valid, online, progress)
     seconds = time.perf_counter() - started
     at_model_rate = part_a.with_frames(qnormalize(estimate), part_a.root_positions, trained.fps)
-    at_input_rate = sample_frames(at_model_rate, np.arange(frames) * trained.fps / view_a.fps, view_a.fps)
-    root = (view_a.root_positions + view_b.root_positions) / 2
-    merged = embed_joints(view_a.with_frames(view_a.rotations, root, view_a.fps), at_input_rate)
-    merged.name = f"{view_a.name}_smoothed"
-    return Smoothed(merged, part_a.num_frames, seconds)
+    at_input_rate = sample_frames(at_model_rate, np.arange(view_a.num_frames) * trained.fps / view_a.fps, view_a.fps)
+    return Smoothed(_merged(view_a, view_b, at_input_rate), part_a.num_frames, seconds)
+
+
+# `motionrnn smooth --classical`: the robust two-view Kalman filter with the parameters that the
+# evaluation chose for L1 under the realistic noise (unit quaternions, as a BVH file holds) on CMU
+# (reports/smoothing/table.md). q is per second cubed: the filter adapts to any frame rate.
+CLASSICAL_OFFLINE = {"q": 100.0, "r": 0.005, "gate": 3.0}  # kalman_rts
+CLASSICAL_ONLINE = {"q": 100.0, "r": 0.02, "gate": 3.0}    # kalman_forward
+
+
+def smooth_motions_classical(view_a: Motion, view_b: Motion, online: bool = False) -> Smoothed:
+    """Smooth two recordings with no trained model: every joint of any skeleton, at the files' own
+    frame rate, by the RTS smoother of both views (offline) or the causal Kalman filter (online;
+    either of baselines.kalman). The root position is the mean of the views'."""
+    from motionrnn.baselines.kalman import kalman_forward, kalman_rts
+
+    view_a, view_b = _paired(view_a, view_b)
+    part_a, part_b = canonicalize(view_a), canonicalize(view_b)
+    valid = np.ones(view_a.num_frames, dtype=bool)
+    method, params = (kalman_forward, CLASSICAL_ONLINE) if online else (kalman_rts, CLASSICAL_OFFLINE)
+    started = time.perf_counter()
+    estimate = method(part_a.rotations, part_b.rotations, valid, valid, view_a.fps, **params)
+    seconds = time.perf_counter() - started
+    smoothed = part_a.with_frames(qnormalize(estimate), part_a.root_positions, view_a.fps)
+    return Smoothed(_merged(view_a, view_b, smoothed), view_a.num_frames, seconds)
 
 
 @torch.no_grad()

@@ -68,19 +68,27 @@ FIXED: dict[str, Method] = {
 }
 
 
-def joined(*sets: NoisySet) -> NoisySet:
-    """Several sets of motions as one (names must not repeat)."""
-    names = [n for s in sets for n in s.names]
-    if len(set(names)) != len(names):
-        raise ValueError(f"motions in more than one set: {sorted({n for n in names if names.count(n) > 1})}")
-    return NoisySet(names, [c for s in sets for c in s.clean], [v for s in sets for v in s.views])
+def tuning_set(validation: NoisySet, train: NoisySet, max_frames: int) -> NoisySet:
+    """The motions that classical parameters are chosen on: every validation motion, then training
+    motions in order while the frames stay within ``max_frames``. A classical method learns nothing
+    from the training motions; more motions make its choice less a chance of a few."""
+    keep, frames = [], sum(len(c) for c in validation.clean)
+    for i, clean in enumerate(train.clean):
+        if frames + len(clean) > max_frames:
+            break
+        keep.append(i)
+        frames += len(clean)
+    return NoisySet(validation.names + [train.names[i] for i in keep], validation.clean + [train.clean[i] for i in keep],
+                    validation.views + [train.views[i] for i in keep])
 
 
 def choose_parameters(tuning: NoisySet, fps: float, metric: str | tuple[str, ...] = "l1",
-                      skeletons: dict[str, Skeleton] | None = None, unit_mm: float = 1.0) -> dict:
-    """Per classical method, the grid point with the lowest mean of ``metric`` over the motions of
-    ``tuning``: {method: params}. With a tuple of metrics, {metric: {method: params}}, each grid point
-    run once per motion. The position metrics need ``skeletons`` (motion name -> Skeleton)."""
+                      skeletons: dict[str, Skeleton] | None = None, unit_mm: float = 1.0,
+                      methods: tuple[str, ...] | None = None) -> dict:
+    """Per classical method (of ``methods``, default all), the grid point with the lowest mean of
+    ``metric`` over the motions of ``tuning``: {method: params}. With a tuple of metrics,
+    {metric: {method: params}}, each grid point run once per motion. The position metrics need
+    ``skeletons`` (motion name -> Skeleton)."""
     metrics = (metric,) if isinstance(metric, str) else tuple(metric)
     unknown = [m for m in metrics if m not in METRICS]
     if unknown:
@@ -89,7 +97,8 @@ def choose_parameters(tuning: NoisySet, fps: float, metric: str | tuple[str, ...
     if positions and (skeletons is None or any(n not in skeletons for n in tuning.names)):
         raise ValueError("the position metrics need a skeleton for every tuning motion")
     chosen = {m: {} for m in metrics}
-    for name, (method, grid) in CLASSICAL.items():
+    for name in methods or CLASSICAL:
+        method, grid = CLASSICAL[name]
         best = {m: (np.inf, None) for m in metrics}
         for values in itertools.product(*grid.values()):
             params = dict(zip(grid, values))
@@ -171,18 +180,19 @@ def bias_floor(data: NoisySet, noise: NoiseConfig, seed: int, skeletons: dict[st
     return summarize(rows)["bias_floor"]
 
 
-def imprecision_only(data: NoisySet, noise: NoiseConfig, seed: int, skeletons: dict[str, Skeleton], unit_mm: float,
-                     fps: float, rts_params: dict[str, dict]) -> dict[str, dict[str, float]]:
-    """What smoothing over time removes of the imprecision alone: the clean motions of ``data``
+def imprecision_only(test: NoisySet, tuning: NoisySet, noise: NoiseConfig, seed: int, skeletons: dict[str, Skeleton],
+                     unit_mm: float, fps: float) -> dict[str, dict[str, float]]:
+    """What smoothing over time removes of the imprecision alone: the clean motions of ``test``
     with ``noise``'s imprecision only (no bias, lost tracking, dead views or dropped frames), and
-    per metric the views' per-frame mean and the RTS smoother with that metric's parameters
-    ``rts_params[metric]``. Where a motion changes more from frame to frame than its imprecision,
-    a filter over time gains little on the per-frame mean."""
+    per metric the views' per-frame mean and the RTS smoother, its parameters chosen for that
+    metric on ``tuning`` under the same imprecision. Where a motion changes more from frame to
+    frame than its imprecision, a filter over time gains little on the per-frame mean."""
     jitter = dataclasses.replace(noise, bias_mean=0.0, bias_std=0.0, p=0.0, dead_view_fraction=0.0,
                                  dropped_frame_p=0.0)
-    noisy = synthesize_set(data.names, data.clean, jitter, seed)
+    noisy, tuned_on = (synthesize_set(d.names, d.clean, jitter, seed) for d in (test, tuning))
+    chosen = choose_parameters(tuned_on, fps, METRICS, skeletons, unit_mm, methods=("kalman_rts",))
     rts = CLASSICAL["kalman_rts"][0]
-    per_metric = {("kalman_rts", m): (lambda a, b, p=p: rts(a, b, fps, **p)) for m, p in rts_params.items()}
+    per_metric = {("kalman_rts", m): (lambda a, b, p=chosen[m]["kalman_rts"]: rts(a, b, fps, **p)) for m in METRICS}
     rows, _ = evaluate_set(noisy, {"view_mean": lambda a, b: FIXED["view_mean"](a, b, fps)}, skeletons, unit_mm,
                            per_metric)
     return summarize(rows)

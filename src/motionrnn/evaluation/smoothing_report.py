@@ -12,7 +12,8 @@ from motionrnn.config import get
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.noise import synthesize_set
 from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, bias_floor, choose_parameters,
-                                            dead_view_limitation, evaluate_set, imprecision_only, joined, plot_frames, plot_l1_distribution,
+                                            dead_view_limitation, evaluate_set, imprecision_only,
+                                            tuning_set, plot_frames, plot_l1_distribution,
                                             plot_per_motion_l1, rows_csv, summarize)
 from motionrnn.evaluation.statistics import paired_comparison
 from motionrnn.inference import smooth_views
@@ -22,6 +23,11 @@ from motionrnn.io.views import load_noisy_set
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.tracking import flat_metrics
 from motionrnn.training import SMOOTHERS
+
+# Classical parameters are chosen on the validation motions and on training motions up to this many
+# frames (on CMU, the 5 validation motions alone chose worse parameters for the test motions): every
+# grid point runs on every one, and Human3.6M's training subjects alone hold about 150,000 frames.
+TUNING_FRAMES = 20_000
 
 METRIC_LABELS = {"l1": "L1 (Eq. 1)", "geodesic_deg": "geodesic (deg)", "mpjpe_mm": "MPJPE (mm)",
                  "accel_error": "acceleration error (mm/frame²)"}
@@ -76,7 +82,7 @@ def imprecision_line(jitter: dict) -> str:
     mean, rts = jitter["view_mean"], jitter["kalman_rts"]
     return ("What smoothing over time removes of this noise's imprecision alone (no bias, lost tracking, dead views "
             f"or dropped frames): the views' per-frame mean {_values(mean)}; the RTS smoother (parameters chosen on "
-            f"the tuning motions per metric) {_values(rts)}, i.e. "
+            f"the tuning motions per metric under this imprecision) {_values(rts)}, i.e. "
             + ", ".join(f"{rts[m] / mean[m] - 1:+.0%}" for m in METRICS) + " on the four metrics.\n")
 
 
@@ -114,8 +120,8 @@ def comparison_table(comparisons: list[dict]) -> str:
 def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     """Every method on the whole test motions under the paper's noise (the views of
     synthesize_noise) and the realistic noise (``evaluation.realistic_noise``, drawn here with the
-    same seed), classical parameters chosen on the training and validation splits together under the
-    same noise, for the trained smoothers under paths.models; written to paths.reports/smoothing. Returns that folder
+    same seed), classical parameters chosen on the validation and training motions (``tuning_set``)
+    under the same noise, for the trained smoothers under paths.models; written to paths.reports/smoothing. Returns that folder
     and the flat metrics."""
     dataset, seed = get(cfg, "dataset"), get(cfg, "seed")
     realistic = NoiseConfig.from_dict(get(cfg, "evaluation.realistic_noise"), "evaluation.realistic_noise")
@@ -125,9 +131,7 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     fps, unit_mm = motions[0].fps, float(dataset.get("unit_mm", 1.0))
     noisy = Path(get(cfg, "paths.noisy"))
     test, _ = load_noisy_set(noisy / "test.npz")
-    # A classical method learns nothing from the training motions: tuning it on them too makes its
-    # parameters less a chance of the few validation motions (on CMU, 5 of them chose worse ones).
-    tuning = joined(*(load_noisy_set(noisy / f"{split}.npz")[0] for split in ("train", "validation")))
+    tuning = tuning_set(*(load_noisy_set(noisy / f"{split}.npz")[0] for split in ("validation", "train")), TUNING_FRAMES)
     learned = learned_methods(cfg)
     out = Path(get(cfg, "paths.reports")) / "smoothing"
     forms = {
@@ -139,16 +143,16 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     }
     text = [f"# Smoothing on the test split of {dataset['name']} ({len(test)} whole motions)\n\n"
             f"Test motions: {', '.join(test.names)}.\n\n"
-            f"Classical parameters are chosen on the training and validation splits ({len(tuning)} motions; a classical "
-            "method learns nothing from them) under the same noise, separately for each metric: each column shows a method with the parameters that minimise that column's metric. The learned "
+            f"Classical parameters are chosen on the validation motions and training motions ({len(tuning)} motions, "
+            f"at most {TUNING_FRAMES} frames; a classical method learns nothing from them) under the same noise, separately for each metric: each column shows a method with the parameters that minimise that column's metric. The learned "
             "models are one checkpoint each (chosen on validation). Paired differences are learned minus the best "
             "classical method on that metric (the best causal one for the online model), per test motion; the "
             "interval is a 95% percentile bootstrap of their mean over motions.\n"]
     metrics, csv_rows = {}, []
     first_estimates = None
     with_classical = bool(get(cfg, "evaluation.classical"))
-    for key, (title, test_set, tuning_set, noise) in forms.items():
-        chosen = choose_parameters(tuning_set, fps, METRICS, skeletons, unit_mm) if with_classical else {}
+    for key, (title, test_set, tuned_on, noise) in forms.items():
+        chosen = choose_parameters(tuned_on, fps, METRICS, skeletons, unit_mm) if with_classical else {}
         methods = {name: (lambda a, b, f=f: f(a, b, fps)) for name, f in FIXED.items()}
         per_metric = {}
         for name, (method, _) in CLASSICAL.items() if with_classical else ():
@@ -160,8 +164,7 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
         summary, floor = summarize(rows), bias_floor(test_set, noise, seed, skeletons, unit_mm)
         limits = {"bias_floor": floor}
         if with_classical:
-            limits["imprecision_only"] = imprecision_only(test_set, noise, seed, skeletons, unit_mm, fps,
-                                                          {m: chosen[m]["kalman_rts"] for m in METRICS})
+            limits["imprecision_only"] = imprecision_only(test_set, tuned_on, noise, seed, skeletons, unit_mm, fps)
         comparisons = _comparisons(rows, summary, learned, seed) if with_classical else []
         for r in rows:
             csv_rows.append({"noise": key, **r})
