@@ -9,6 +9,7 @@ from motionrnn.cli import main
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.noise import motion_rng, synthesize_view
 from motionrnn.errors import DataFormatError, UserError
+from motionrnn.geometry.kinematics import global_rotations
 from motionrnn.geometry.quaternion import from_expmap, qnormalize
 from motionrnn.inference import load_checkpoint, smooth_motions, smooth_views
 from motionrnn.io.bvh import read_bvh, write_bvh
@@ -82,7 +83,10 @@ def test_smooth_round_trip_keeps_the_hierarchy_and_beats_both_views(files, tmp_p
     # Returning either view (or a broken fold / unfold) cannot pass: fusing two independent
     # views removes a good part of each one's noise.
     assert error < 0.85 * min(error_a, error_b), (error, error_a, error_b)
-    assert np.allclose(np.abs(np.sum(smoothed.rotations[:, 2] * a.rotations[:, 2], -1)), 1.0, atol=1e-6)  # twist: A's
+    # "twist", which the model does not see, gets the classical estimate of both views, not A's noise
+    twist_error = [np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(m.rotations[:, 2] * truth.rotations[:, 2], -1)), 0, 1)))
+                   .mean() for m in (smoothed, a)]
+    assert twist_error[0] < 0.7 * twist_error[1], twist_error
     assert np.allclose(smoothed.root_positions, (a.root_positions + b.root_positions) / 2, atol=1e-5)
 
 
@@ -117,7 +121,11 @@ def test_online_equals_offline_for_the_causal_smoother(files):
     trained = load_checkpoint(files["ckpt"], "smoother")
     a, b = read_bvh(files["a"]), read_bvh(files["b"])
     offline, online = smooth_motions(trained, a, b), smooth_motions(trained, a, b, online=True)
-    assert np.allclose(offline.motion.rotations, online.motion.rotations, atol=1e-5)
+    seen = [a.skeleton.names.index(n) for n in MODEL_JOINTS]
+    world = [global_rotations(m.motion.rotations, a.skeleton.parents)[:, seen] for m in (offline, online)]
+    assert np.allclose(np.abs(np.sum(world[0] * world[1], -1)), 1.0, atol=1e-6)  # the model's joints: same world rotations
+    # the joint the model does not see: the RTS smoother offline, the causal Kalman filter online
+    assert not np.allclose(offline.motion.rotations[:, 2], online.motion.rotations[:, 2], atol=1e-5)
     assert online.model_frames == 75  # 150 frames at 50 fps are 75 at the model's 25
 
 

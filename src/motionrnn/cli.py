@@ -46,7 +46,8 @@ def _smooth(args: argparse.Namespace) -> None:
         result = inference.smooth_motions_classical(read_motion(args.view_a), read_motion(args.view_b), args.online)
         name, params = ("the Kalman filter", inference.CLASSICAL_ONLINE) if args.online else \
             ("the RTS smoother", inference.CLASSICAL_OFFLINE)
-        smoother = f"{name} ({', '.join(f'{k} {v:g}' for k, v in params.items())}) smoothed every joint of"
+        tuned = ", ".join(f"{k} {v:g}" for k, v in params.items())
+        smoother = f"{name} ({tuned}, tuned at {inference.CLASSICAL_FPS:g} fps) smoothed every joint of"
         rate = result.motion.fps
         mode = "causally (each frame from the frames up to it)" if args.online else mode
     else:

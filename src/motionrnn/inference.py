@@ -173,10 +173,11 @@ def _paired(view_a: Motion, view_b: Motion) -> tuple[Motion, Motion]:
     return view_a.take(slice(frames)), view_b.take(slice(frames))
 
 
-def _merged(view_a: Motion, view_b: Motion, smoothed: Motion) -> Motion:
-    """``smoothed``'s joints embedded into view A's hierarchy, the root position the views' mean."""
+def _merged(view_a: Motion, view_b: Motion, smoothed: Motion, rest: Motion) -> Motion:
+    """``smoothed``'s joints embedded into ``rest`` (on view A's hierarchy and frames: the rotations
+    of the other joints), the root position the views' mean."""
     root = (view_a.root_positions + view_b.root_positions) / 2
-    merged = embed_joints(view_a.with_frames(view_a.rotations, root, view_a.fps), smoothed)
+    merged = embed_joints(view_a.with_frames(rest.rotations, root, view_a.fps), smoothed)
     merged.name = f"{view_a.name}_smoothed"
     return merged
 
@@ -184,8 +185,9 @@ def _merged(view_a: Motion, view_b: Motion, smoothed: Motion) -> Motion:
 def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: bool = False,
                    progress: bool = False) -> Smoothed:
     """Smooth two recordings of one performance into one motion on view A's hierarchy and frame
-    rate. Joints the model does not see keep view A's rotations; the root position is the mean
-    of the views'. View B is resampled to A's rate when they differ; the longer view is trimmed."""
+    rate. Joints the model does not see get the classical estimate of both views
+    (``classical_estimate``, causal when ``online``); the root position is the mean of the views'.
+    View B is resampled to A's rate when they differ; the longer view is trimmed."""
     view_a, view_b = _paired(view_a, view_b)
     part_a, part_b = model_frames(view_a, trained), model_frames(view_b, trained)
     valid = np.ones(part_a.num_frames, dtype=bool)  # a BVH file holds every frame
@@ -194,31 +196,42 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
     seconds = time.perf_counter() - started
     at_model_rate = part_a.with_frames(qnormalize(estimate), part_a.root_positions, trained.fps)
     at_input_rate = sample_frames(at_model_rate, np.arange(view_a.num_frames) * trained.fps / view_a.fps, view_a.fps)
-    return Smoothed(_merged(view_a, view_b, at_input_rate), part_a.num_frames, seconds)
+    rest = classical_estimate(view_a, view_b, online)  # fingers, face, twist bones: not view A's noise
+    return Smoothed(_merged(view_a, view_b, at_input_rate, rest), part_a.num_frames, seconds)
 
 
-# `motionrnn smooth --classical`: the robust two-view Kalman filter with the parameters that the
-# evaluation chose for L1 under the realistic noise (unit quaternions, as a BVH file holds) on CMU
-# (reports/smoothing/table.md). q is per second cubed: the filter adapts to any frame rate.
+# `motionrnn smooth --classical`, and the joints a model does not see: the robust two-view Kalman
+# filter with the parameters that the evaluation chose for L1 under the realistic noise (unit
+# quaternions, as a BVH file holds) on CMU at 25 fps (reports/smoothing/table.md).
 CLASSICAL_OFFLINE = {"q": 100.0, "r": 0.005, "gate": 3.0}  # kalman_rts
 CLASSICAL_ONLINE = {"q": 100.0, "r": 0.02, "gate": 3.0}    # kalman_forward
+CLASSICAL_FPS = 25.0
+
+
+def classical_estimate(view_a: Motion, view_b: Motion, online: bool = False) -> Motion:
+    """Every joint of two recordings of one performance (same skeleton, frames and rate) smoothed
+    by the RTS smoother of both views, or by the causal Kalman filter when ``online``
+    (baselines.kalman), at their own frame rate. q is per second cubed, and r is scaled by
+    sqrt(fps / CLASSICAL_FPS) so that the noise per second is the one tuned: the filter behaves
+    in time as it does at 25 fps while reading every frame."""
+    from motionrnn.baselines.kalman import kalman_forward, kalman_rts
+
+    part_a, part_b = canonicalize(view_a), canonicalize(view_b)
+    valid = np.ones(view_a.num_frames, dtype=bool)
+    method, params = (kalman_forward, CLASSICAL_ONLINE) if online else (kalman_rts, CLASSICAL_OFFLINE)
+    params = dict(params, r=params["r"] * np.sqrt(view_a.fps / CLASSICAL_FPS))
+    estimate = method(part_a.rotations, part_b.rotations, valid, valid, view_a.fps, **params)
+    return part_a.with_frames(qnormalize(estimate), part_a.root_positions, view_a.fps)
 
 
 def smooth_motions_classical(view_a: Motion, view_b: Motion, online: bool = False) -> Smoothed:
     """Smooth two recordings with no trained model: every joint of any skeleton, at the files' own
-    frame rate, by the RTS smoother of both views (offline) or the causal Kalman filter (online;
-    either of baselines.kalman). The root position is the mean of the views'."""
-    from motionrnn.baselines.kalman import kalman_forward, kalman_rts
-
+    frame rate (``classical_estimate``). The root position is the mean of the views'."""
     view_a, view_b = _paired(view_a, view_b)
-    part_a, part_b = canonicalize(view_a), canonicalize(view_b)
-    valid = np.ones(view_a.num_frames, dtype=bool)
-    method, params = (kalman_forward, CLASSICAL_ONLINE) if online else (kalman_rts, CLASSICAL_OFFLINE)
     started = time.perf_counter()
-    estimate = method(part_a.rotations, part_b.rotations, valid, valid, view_a.fps, **params)
+    smoothed = classical_estimate(view_a, view_b, online)
     seconds = time.perf_counter() - started
-    smoothed = part_a.with_frames(qnormalize(estimate), part_a.root_positions, view_a.fps)
-    return Smoothed(_merged(view_a, view_b, smoothed), view_a.num_frames, seconds)
+    return Smoothed(_merged(view_a, view_b, smoothed, smoothed), view_a.num_frames, seconds)
 
 
 @torch.no_grad()

@@ -1,0 +1,80 @@
+"""`motionrnn smooth` as a user runs it, on the pipeline's CMU test performances.
+
+For each test motion of the pipeline's split (data/splits/<dataset>.json), its original BVH file
+(every joint, the file's own frame rate) gets two synthetic recordings (as `motionrnn noisy`, seeds
+1 and 2: the paper's noise or, with `--noise webcam`, conf/noise/webcam.yaml; renormalised, as a
+BVH file holds them), which are smoothed by the
+trained models (models/smoother, offline, and models/smoother_online, online: their joints by the
+model, the others by the classical estimate) and by `--classical` (every joint by the robust
+Kalman smoother, offline and online). Each result is scored against the file (`motionrnn score`) on every joint and on the
+model's joints. Run by hand after `make repro`:
+
+    python benchmarks/user_workflow.py [--noise webcam] --output reports/benchmarks/user_workflow.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.inference import load_checkpoint, smooth_motions, smooth_motions_classical, synthetic_recording
+from motionrnn.io import read_motion
+from motionrnn.scoring import score
+
+ROOT = Path(__file__).resolve().parents[1]
+METRICS = ("l1", "geodesic_deg", "mpjpe_mm", "accel_error")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dataset", default="cmu_iclone")
+    parser.add_argument("--root", type=Path, default=ROOT / "data/raw/cmu/iclone")
+    parser.add_argument("--unit-mm", type=float, default=10.0)
+    parser.add_argument("--noise", choices=("paper", "webcam"), default="paper")
+    parser.add_argument("--output", type=Path)
+    args = parser.parse_args()
+    settings = yaml.safe_load((ROOT / "conf/noise/paper.yaml").read_text())
+    if args.noise == "webcam":
+        settings.update({k: v for k, v in yaml.safe_load((ROOT / "conf/noise/webcam.yaml").read_text()).items()
+                         if k != "defaults"})
+        settings["dropped_frame_p"] = 0.0  # a BVH file holds every frame (and one recording is never dead)
+    noise = NoiseConfig.from_dict(settings)
+    names = json.loads((ROOT / "data/splits" / f"{args.dataset}.json").read_text())["test"]
+    offline = load_checkpoint(ROOT / "models/smoother/best.ckpt", "smoother")
+    online = load_checkpoint(ROOT / "models/smoother_online/best.ckpt", "smoother")
+    runs = {
+        "view A": lambda a, b: a,
+        "learned offline": lambda a, b: smooth_motions(offline, a, b).motion,
+        "learned online": lambda a, b: smooth_motions(online, a, b, online=True).motion,
+        "--classical": lambda a, b: smooth_motions_classical(a, b).motion,
+        "--classical --online": lambda a, b: smooth_motions_classical(a, b, online=True).motion,
+    }
+    scores = {(run, part): [] for run in runs for part in ("all", "model")}
+    for name in names:
+        truth = read_motion(args.root / f"{name}.bvh")
+        a, b = synthetic_recording(truth, 1, noise), synthetic_recording(truth, 2, noise)
+        for run, smooth in runs.items():
+            estimate = smooth(a, b)
+            for part, joints in (("all", None), ("model", offline.joint_names)):
+                scores[(run, part)].append(score(estimate, truth, joints, args.unit_mm))
+    frames = sum(read_motion(args.root / f"{n}.bvh").num_frames for n in names)
+    text = [f"# `motionrnn smooth` on the {len(names)} test performances of {args.dataset} ({frames} frames at the "
+            f"files' rate), {args.noise} noise\n\n", __doc__.split("\n\n")[1].replace("\n", " ").split(" Run by hand")[0] + "\n"]
+    for part, title in (("all", "every joint of the file"), ("model", f"the model's {len(offline.joint_names)} joints")):
+        text += [f"\n## {title}\n\n| method | L1 (Eq. 1) | geodesic (deg) | MPJPE (mm) | acceleration error (mm/frame²) |\n",
+                 "|---|---|---|---|---|\n"]
+        for run in runs:
+            means = [np.mean([s[m] for s in scores[(run, part)]]) for m in METRICS]
+            text.append(f"| {run} | {means[0]:.3f} | {means[1]:.2f} | {means[2]:.2f} | {means[3]:.2f} |\n")
+    print("".join(text))
+    if args.output:
+        args.output.write_text("".join(text) + "\nWritten by `python benchmarks/user_workflow.py`.\n")
+
+
+if __name__ == "__main__":
+    main()
