@@ -15,13 +15,13 @@ model's joints. Run by hand after `make repro`:
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from pathlib import Path
 
 import numpy as np
-import yaml
+from classical_baselines import noise_configs  # benchmarks/: the paper's and the webcam noise
 
-from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.inference import load_checkpoint, smooth_motions, smooth_motions_classical, synthetic_recording
 from motionrnn.io import read_motion
 from motionrnn.scoring import score
@@ -38,12 +38,8 @@ def main() -> None:
     parser.add_argument("--noise", choices=("paper", "webcam"), default="paper")
     parser.add_argument("--output", type=Path)
     args = parser.parse_args()
-    settings = yaml.safe_load((ROOT / "conf/noise/paper.yaml").read_text())
-    if args.noise == "webcam":
-        settings.update({k: v for k, v in yaml.safe_load((ROOT / "conf/noise/webcam.yaml").read_text()).items()
-                         if k != "defaults"})
-        settings["dropped_frame_p"] = 0.0  # a BVH file holds every frame (and one recording is never dead)
-    noise = NoiseConfig.from_dict(settings)
+    # a BVH file holds every frame (and synthetic_recording never makes a recording dead)
+    noise = dataclasses.replace(noise_configs()[args.noise], dropped_frame_p=0.0)
     names = json.loads((ROOT / "data/splits" / f"{args.dataset}.json").read_text())["test"]
     offline = load_checkpoint(ROOT / "models/smoother/best.ckpt", "smoother")
     online = load_checkpoint(ROOT / "models/smoother_online/best.ckpt", "smoother")

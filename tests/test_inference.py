@@ -52,7 +52,7 @@ def smoother_checkpoint(path, joint_names=MODEL_JOINTS, fps=25.0):
     torch.manual_seed(0)
     smoother = {"window": 60, "fusion": "mean", "features": False, "loss": "l1", "bidirectional": False,
                 "use_masks": False}
-    return save(SmootherTask(len(MODEL_JOINTS), MODEL, smoother, OPTIM, joint_names, fps), path)
+    return save(SmootherTask(len(joint_names or MODEL_JOINTS), MODEL, smoother, OPTIM, joint_names, fps), path)
 
 
 @pytest.fixture
@@ -115,6 +115,15 @@ def test_classical_smoothing_needs_no_model_and_takes_any_skeleton_and_frame_rat
         main(["smooth", str(files["a"]), str(files["b"]), "-o", str(tmp_path / "x.bvh"), "--classical",
               "--checkpoint", str(files["ckpt"])])
     assert exit_info.value.code == 2 and "leave out --checkpoint" in capsys.readouterr().err
+
+
+def test_a_model_of_every_joint_needs_no_classical_estimate(files, tmp_path, monkeypatch):
+    import motionrnn.inference as inference
+
+    a, b = read_bvh(files["a"]), read_bvh(files["b"])
+    every = load_checkpoint(smoother_checkpoint(tmp_path / "all.ckpt", list(a.skeleton.names)), "smoother")
+    monkeypatch.setattr(inference, "classical_estimate", lambda *args: pytest.fail("estimated joints nobody sees"))
+    assert smooth_motions(every, a, b).motion.num_frames == 150
 
 
 def test_online_equals_offline_for_the_causal_smoother(files):

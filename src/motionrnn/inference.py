@@ -196,7 +196,9 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
     seconds = time.perf_counter() - started
     at_model_rate = part_a.with_frames(qnormalize(estimate), part_a.root_positions, trained.fps)
     at_input_rate = sample_frames(at_model_rate, np.arange(view_a.num_frames) * trained.fps / view_a.fps, view_a.fps)
-    rest = classical_estimate(view_a, view_b, online)  # fingers, face, twist bones: not view A's noise
+    # fingers, face, twist bones: the classical estimate, not view A's noise (none left: nothing to do)
+    unseen = set(view_a.skeleton.names) - set(trained.joint_names)
+    rest = classical_estimate(view_a, view_b, online) if unseen else view_a
     return Smoothed(_merged(view_a, view_b, at_input_rate, rest), part_a.num_frames, seconds)
 
 
