@@ -7,20 +7,21 @@ stages:
     cmd: python -m motionrnn.stages.ingest
     deps:
       - src/motionrnn/__init__.py
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/kalman.py
       - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/ingest.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
+      - src/motionrnn/data/resample.py
       - src/motionrnn/errors.py
-      - src/motionrnn/geometry/__init__.py
-      - src/motionrnn/geometry/kinematics.py
-      - src/motionrnn/geometry/quaternion.py
-      - src/motionrnn/io/__init__.py
-      - src/motionrnn/io/asfamc.py
-      - src/motionrnn/io/bvh.py
-      - src/motionrnn/io/files.py
-      - src/motionrnn/io/h36m.py
-      - src/motionrnn/io/store.py
+      - src/motionrnn/geometry
+      - src/motionrnn/inference.py
+      - src/motionrnn/io
+      - src/motionrnn/models
       - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
       - src/motionrnn/stages/__init__.py
       - src/motionrnn/stages/ingest.py
       # every configured dataset's folder (from params.yaml), so that a changed folder reruns
@@ -44,6 +45,7 @@ stages:
       - src/motionrnn/__init__.py
       - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/resample.py
       - src/motionrnn/data/summary.py
       - src/motionrnn/errors.py
@@ -57,6 +59,7 @@ stages:
       - src/motionrnn/io/h36m.py
       - src/motionrnn/io/store.py
       - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
       - src/motionrnn/stages/__init__.py
       - src/motionrnn/stages/resample.py
       - data/ingested
@@ -89,6 +92,7 @@ stages:
       - src/motionrnn/geometry/quaternion.py
       - src/motionrnn/io
       - src/motionrnn/motion.py
+      - src/motionrnn/settings.py
       - src/motionrnn/stages/__init__.py
       - src/motionrnn/stages/synthesize_noise.py
       - data/resampled
@@ -358,7 +362,9 @@ stages:
     cmd: python -m motionrnn.stages.evaluate_smoother
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/baselines
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/filters.py
+      - src/motionrnn/baselines/kalman.py
       - src/motionrnn/codedeps.py
       - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
@@ -426,7 +432,9 @@ stages:
       && python -m motionrnn.stages.ablation --sweep noise_cell
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/baselines
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/filters.py
+      - src/motionrnn/baselines/kalman.py
       - src/motionrnn/codedeps.py
       - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py

@@ -91,6 +91,9 @@ smoother:
     hidden_size: 128
 evaluation:
   classical: true
+  tuning:
+    max_frames: 20000
+    grid: full
   predictors:
   - predictor
   - predictor_gru
@@ -303,6 +306,7 @@ trainer:
   deterministic: true
   progress_bar: auto
   progress_every_s: 60
+  snapshot_every_n_steps: null
   profile: cpu
   max_steps: 6000
   max_minutes: 60

@@ -95,6 +95,10 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
 evaluation:
   classical: true          # the smoother's report includes the classical methods (tuned on validation and training motions);
                            #   sweep jobs that compare learned models only may turn it off
+  tuning:                  # the classical methods' parameter search (the trainer profile sizes it)
+    max_frames: 20000      # validation motions, then training motions, up to this many frames: every grid
+                           #   point runs on each (the 5 CMU validation motions alone chose worse parameters)
+    grid: full             # full | small: each parameter's middle value only (smoke runs)
   predictors: [predictor, predictor_gru]  # folders under paths.models whose best.ckpt is a measured row of
                                          #   reports/prediction, named by its cell (add each to the stage's deps)
   compare_with: [Our model, QuaterNet]  # rows of paths.paper_table3 each measured row counts its

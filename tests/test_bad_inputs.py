@@ -1,11 +1,14 @@
 """A new user's mistakes and damaged files (issue 14, items 1 and 3): each is a one-line error
 naming the file or key, exit status 2, refused before any work, nothing written, inputs intact."""
 
+import errno
 import os
 import re
 import subprocess
 import sys
+import tempfile
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -120,22 +123,28 @@ def test_render_checks_the_suffix_before_reading_the_motions(files, tmp_path, ca
     assert not (tmp_path / "out.txt").exists() and not (tmp_path / "out.gif").exists()
 
 
-@pytest.mark.parametrize("command", ["smooth", "predict", "noisy", "render"])
-def test_unwritable_output_folder_is_refused_before_any_work(files, tmp_path, capsys, no_work, command):
+@pytest.fixture
+def read_only_folder(tmp_path, monkeypatch):
+    """A folder as on a read-only mount, where the kernel refuses new files to root too (CI runs
+    as root, whom permission bits do not stop): check_output's probe there fails with EROFS."""
     locked = tmp_path / "locked"
     locked.mkdir()
-    locked.chmod(0o555)
-    try:
-        try:
-            (locked / "probe").touch()
-            pytest.skip("this user may write in a read-only folder (root)")
-        except PermissionError:
-            pass
-        out = locked / ("out.gif" if command == "render" else "out.bvh")
-        refused(capsys, _command(command, files, out), out, "cannot write")
-        assert not any(locked.iterdir())
-    finally:
-        locked.chmod(0o755)
+    create = tempfile.TemporaryFile
+
+    def temporary_file(*args, dir=None, **kwargs):
+        if dir is not None and Path(dir) == locked:
+            raise OSError(errno.EROFS, os.strerror(errno.EROFS), str(dir))
+        return create(*args, dir=dir, **kwargs)
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", temporary_file)
+    return locked
+
+
+@pytest.mark.parametrize("command", ["smooth", "predict", "noisy", "render"])
+def test_unwritable_output_folder_is_refused_before_any_work(files, capsys, no_work, read_only_folder, command):
+    out = read_only_folder / ("out.gif" if command == "render" else "out.bvh")
+    refused(capsys, _command(command, files, out), out, "cannot write", os.strerror(errno.EROFS))
+    assert not any(read_only_folder.iterdir())
 
 
 def test_writing_under_a_regular_file_is_a_user_error(tmp_path):

@@ -46,3 +46,33 @@ def test_each_profile_sizes_the_causal_smoother_for_its_use(profile, offline, on
     sizes = [settings.smoother_for(task).hidden_size or settings.model.hidden_size
              for task in ("smoother", "smoother_online")]
     assert sizes == [offline, online]
+
+
+@pytest.mark.parametrize("override, key", [
+    ("optim.lr=abc", "optim.lr"), ("trainer.max_steps=1.5", "trainer.max_steps"), ("seed=abc", "seed"),
+    ("model.hidden_size=0", "model.hidden_size"), ("optim.batch_size=0", "optim.batch_size"),
+    ("model.cell=rnn", "model.cell"), ("noise.p=1.5", "noise.p"), ("+foo=1", "foo"),
+    ("trainer.max_steps=-1", "trainer.max_steps"), ("resample.fps=0", "resample.fps"),
+    ("smoother.window=1", "smoother.window"), ("smoother.online.window=2", "smoother.online.window"),
+    ("smoother.training_mix=[{weight: 0}]", "smoother.training_mix[0].weight"),
+])
+def test_composing_refuses_a_bad_value_before_writing_params(tmp_path, override, key):
+    from motionrnn.config import dump_params
+
+    out = tmp_path / "params.yaml"
+    with pytest.raises(ConfigError, match=re.escape(f"'{key}'")):
+        dump_params(out, [override], conf_dir=ROOT / "conf")
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("text, message", [
+    ("seed: [0\n", "not valid YAML at line"), ("- 1\n- 2\n", "got a list"), ("", "got empty"),
+    ("# only a comment\n", "got empty"),
+])
+def test_a_damaged_params_file_is_one_clear_error(tmp_path, text, message):
+    from motionrnn.config import load_params
+
+    path = tmp_path / "params.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        load_params(path)

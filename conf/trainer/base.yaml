@@ -10,5 +10,6 @@ trainer:
   deterministic: true          # Lightning's deterministic algorithms: a run repeats bit for bit
   progress_bar: auto           # auto: a bar when stderr is a terminal, else a progress line on the log
   progress_every_s: 60         # seconds between progress lines on the log
+  snapshot_every_n_steps: null # N: also keep a checkpoint every N steps (an error-against-training-time curve)
 optim:
   batch_size: 64

@@ -20,3 +20,7 @@ trainer:
   log_every_n_steps: 1
 optim:
   batch_size: 8
+evaluation:
+  tuning:                      # one grid point per classical method, on a few motions
+    max_frames: 1000
+    grid: small

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 from pathlib import Path
 
@@ -77,14 +78,17 @@ def _predict(args: argparse.Namespace) -> None:
 
 def _render(args: argparse.Namespace) -> None:
     from motionrnn.io import read_motion
-    from motionrnn.render import ANIMATION_SUFFIXES, STILL_SUFFIXES, animate, still_strip
+    from motionrnn.render import ANIMATION_SUFFIXES, STILL_SUFFIXES, animate, animation_path, still_strip
 
-    check_output(args.output, STILL_SUFFIXES if args.frames else ANIMATION_SUFFIXES, tuple(args.files))
+    stills = args.frames is not None
+    # The file really written (an MP4 without ffmpeg is a GIF) is the one to check, inputs included.
+    check_output(args.output if stills else animation_path(args.output),
+                 STILL_SUFFIXES if stills else ANIMATION_SUFFIXES, tuple(args.files))
     labels = args.labels.split(",") if args.labels else [Path(f).stem for f in args.files]
     if len(labels) != len(args.files):
         raise UserError(f"--labels names {len(labels)} motions, {len(args.files)} files were given")
     motions = [read_motion(f) for f in args.files]
-    if args.frames:
+    if stills:
         written = still_strip(motions, labels, args.output, args.frames, args.up)
     else:
         written = animate(motions, labels, args.output, args.fps, args.up)
@@ -115,14 +119,45 @@ def _score(args: argparse.Namespace) -> None:
 # The pipeline's two smoothers (dvc.yaml: train_smoother, train_smoother_online).
 OFFLINE_SMOOTHER, ONLINE_SMOOTHER = "models/smoother/best.ckpt", "models/smoother_online/best.ckpt"
 
+# Bounds of the options that size the work: beyond them a command runs for hours or fills memory.
+MAX_PREDICTED_FRAMES = 100_000  # over an hour at 25 fps, predicted one frame after another
+MAX_RENDER_FPS = 240.0  # above any screen's; the motions are resampled to it up front (1e9 fps: gigabytes)
+MAX_STILLS = 200  # 1.3 inches of figure each: a 260-inch strip
+
+
+def _number(kind: type, low: float, high: float = math.inf, low_open: bool = False):
+    """An argparse type: a finite ``kind`` (int or float) in [low, high], or (low, high] with
+    ``low_open``, so that a bad value is refused before any work."""
+    bounds = f"{'>' if low_open else '>='} {low:g}" + (f" and <= {high:g}" if high < math.inf else "")
+
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            value = None
+        # NaN fails every comparison; inf is refused even without an upper bound.
+        if value is None or not ((low < value if low_open else low <= value) and value <= high and value != math.inf):
+            raise argparse.ArgumentTypeError(f"must be {'an integer' if kind is int else 'a number'} {bounds}, "
+                                             f"got {text!r}")
+        return value
+
+    return parse
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):
+        """One line and exit status 2, as every user error (argparse would print the usage first)."""
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} -h)\n")
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="motionrnn", description="Human-motion predictor and smoother tools")
+    parser = _Parser(prog="motionrnn", description="Human-motion predictor and smoother tools")
     sub = parser.add_subparsers(dest="command", required=True)
     inspect = sub.add_parser("inspect", help="print a motion file's frames, fps, joints and duration")
     inspect.add_argument("file", help=".bvh, .amc, Human3.6M .txt/.txt.gz, or a motion store .npz")
     inspect.add_argument("--asf", help="skeleton for an .amc file (default: <subject>.asf beside it)")
-    inspect.add_argument("--fps", type=float, help="frame rate of an .amc file (default 120)")
+    inspect.add_argument("--fps", type=_number(float, 0, low_open=True),
+                         help="frame rate of an .amc file (default 120)")
     inspect.add_argument("--joints", action="store_true", help="also list the joints and their parents")
     inspect.set_defaults(func=_inspect)
 
@@ -140,7 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     predict = sub.add_parser("predict", help="continue a motion with the trained predictor")
     predict.add_argument("motion", help="Human3.6M .txt/.txt.gz or .bvh on the predictor's skeleton")
-    predict.add_argument("--frames", type=int, required=True, help="frames to predict, at the model's frame rate")
+    predict.add_argument("--frames", type=_number(int, 1, MAX_PREDICTED_FRAMES), required=True,
+                         help=f"frames to predict, at the model's frame rate (at most {MAX_PREDICTED_FRAMES}: the "
+                              "model predicts one frame after another, and far ahead its guesses mean little)")
     predict.add_argument("-o", "--output", required=True, help="the .bvh to write: observed + predicted frames")
     predict.add_argument("--checkpoint", default="models/predictor/best.ckpt", help="trained predictor (default: %(default)s)")
     predict.set_defaults(func=_predict)
@@ -148,16 +185,19 @@ def build_parser() -> argparse.ArgumentParser:
     render = sub.add_parser("render", help="stick-figure animation of motions side by side")
     render.add_argument("files", nargs="+", help="motion files (.bvh, .amc, Human3.6M .txt)")
     render.add_argument("-o", "--output", required=True, help=".gif or .mp4 (MP4 needs ffmpeg), or .png with --frames")
-    render.add_argument("--frames", type=int, help="instead of an animation, a .png strip of this many stills")
+    render.add_argument("--frames", type=_number(int, 1, MAX_STILLS),
+                        help=f"instead of an animation, a .png strip of this many stills (at most {MAX_STILLS})")
     render.add_argument("--labels", help="comma-separated titles (default: the file names)")
-    render.add_argument("--fps", type=float, default=25.0, help="frame rate of the animation (default: %(default)s)")
+    render.add_argument("--fps", type=_number(float, 0, MAX_RENDER_FPS, low_open=True), default=25.0,
+                        help=f"frame rate of the animation, at most {MAX_RENDER_FPS:g} (default: %(default)s)")
     render.add_argument("--up", choices=("y", "z"), default="y", help="the vertical axis (BVH: y, the default)")
     render.set_defaults(func=_render)
 
     noisy = sub.add_parser("noisy", help="a synthetic noisy recording of a clean motion, to try `smooth`")
     noisy.add_argument("motion", help="a clean motion file")
     noisy.add_argument("-o", "--output", required=True, help="the noisy .bvh to write")
-    noisy.add_argument("--seed", type=int, default=0, help="noise seed: two seeds give two recordings")
+    noisy.add_argument("--seed", type=_number(int, 0), default=0,
+                       help="noise seed, a non-negative integer: two seeds give two recordings")
     noisy.set_defaults(func=_noisy)
 
     score = sub.add_parser("score", help="L1, geodesic, MPJPE and acceleration error of a motion against its truth")
@@ -165,7 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     score.add_argument("truth", help="the ground truth, same skeleton, frame count and frame rate")
     score.add_argument("--joints", help="comma-separated joints to score (default: all)")
     score.add_argument("--json", action="store_true", help="print the metrics as JSON")
-    score.add_argument("--unit-mm", type=float, default=10.0,
+    score.add_argument("--unit-mm", type=_number(float, 0, low_open=True), default=10.0,
                        help="millimetres per file length unit (default: %(default)s, centimetres)")
     score.set_defaults(func=_score)
     return parser

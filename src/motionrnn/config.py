@@ -61,23 +61,43 @@ def _config_error(exc: Exception, config_name: str) -> ConfigError:
 
 
 def dump_params(path: Path = DEFAULT_PARAMS, overrides: list[str] | None = None, conf_dir: Path = DEFAULT_CONF_DIR) -> None:
+    """Compose conf/ into ``path``, validated first (settings.parse): a value no stage would accept
+    never reaches params.yaml, where it would stop the first stage that reads it only after the
+    stages before it had run."""
     from omegaconf import OmegaConf
 
     from motionrnn.io.files import atomic_output
+    from motionrnn.settings import parse
 
+    cfg = compose(overrides, conf_dir)
+    parse(cfg)
     header = "# Generated from conf/ by `make params`; do not edit (tests/test_config.py checks it).\n"
     with atomic_output(path) as tmp:
-        tmp.write_text(header + OmegaConf.to_yaml(compose(overrides, conf_dir)), encoding="utf-8")
+        tmp.write_text(header + OmegaConf.to_yaml(cfg), encoding="utf-8")
 
 
 def load_params(path: Path = DEFAULT_PARAMS) -> dict[str, Any]:
+    """params.yaml as a mapping; a missing file, invalid YAML or anything but a mapping is a
+    ConfigError naming the file (and the line, for a YAML error)."""
     import yaml
 
     path = Path(path)
     if not path.is_file():
         raise ConfigError(str(path), "no such parameters file (run `make params` to compose it from conf/)")
-    with open(path, encoding="utf-8") as f:
-        return yaml.safe_load(f)
+    try:
+        with open(path, encoding="utf-8") as f:
+            cfg = yaml.safe_load(f)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or type(exc).__name__
+        raise ConfigError(str(path), f"not valid YAML{where} ({problem}); recompose it with `make params`") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(str(path), f"cannot be read ({exc})") from None
+    if not isinstance(cfg, dict):
+        got = "empty" if cfg is None else f"a {type(cfg).__name__}"
+        raise ConfigError(str(path), f"must be a mapping of sections, got {got}; recompose it with `make params`")
+    return cfg
 
 
 def get(cfg: dict, dotted: str) -> Any:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import logging
 import pickle
 import time
+import warnings
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,16 +57,22 @@ def load_checkpoint(path: str | Path, task: str) -> Trained:
     task_class = {"smoother": SmootherTask, "predictor": PredictorTask}[task]
     if not _looks_like_torch_file(path):
         raise DataFormatError(path, f"not a {task} checkpoint: not a PyTorch file (empty, truncated or another format)")
-    try:
-        module = task_class.load_from_checkpoint(path, map_location="cpu")
-    # What torch.load and Lightning raise on a damaged file or another model's checkpoint.
-    except (pickle.UnpicklingError, RuntimeError, KeyError, IndexError, TypeError, AttributeError, ValueError,
-            EOFError, OSError) as exc:
-        if isinstance(exc, pickle.UnpicklingError):  # torch's message suggests unsafe loading: not ours to give
-            reason = "it holds more than tensors and plain values, or is damaged"
-        else:
-            reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else "no details"
-        raise DataFormatError(path, f"not a {task} checkpoint ({type(exc).__name__}: {reason})") from None
+    # torch warns before failing on a damaged pickle (an unusual pickle protocol): the one-line error
+    # says it all, so warnings are held back and passed on only when the checkpoint loads.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            module = task_class.load_from_checkpoint(path, map_location="cpu")
+        # What torch.load and Lightning raise on a damaged file or another model's checkpoint.
+        except (pickle.UnpicklingError, RuntimeError, KeyError, IndexError, TypeError, AttributeError, ValueError,
+                EOFError, OSError) as exc:
+            if isinstance(exc, pickle.UnpicklingError):  # torch's message suggests unsafe loading: not ours to give
+                reason = "it holds more than tensors and plain values, or is damaged"
+            else:
+                reason = str(exc).strip().splitlines()[0][:200] if str(exc).strip() else "no details"
+            raise DataFormatError(path, f"not a {task} checkpoint ({type(exc).__name__}: {reason})") from None
+    for w in caught:
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     hparams = dict(module.hparams)
     if not hparams.get("joint_names") or not hparams.get("fps"):
         raise DataFormatError(path, "the checkpoint does not record the joint names and frame rate it was trained on "

@@ -73,19 +73,38 @@ def _common_frames(motions: list[Motion], fps: float) -> list[Motion]:
     return [m.take(slice(frames)) for m in motions]
 
 
+def animation_path(path: str | Path) -> Path:
+    """The file that animate() writes for ``path``: an MP4 needs ffmpeg, without it the GIF
+    beside it is written, unless a file of that name exists: the user did not name it, so it is
+    not ours to replace."""
+    path = Path(path)
+    if path.suffix.lower() != ".mp4":
+        return path
+    from matplotlib import animation
+
+    if animation.writers.is_available("ffmpeg"):
+        return path
+    gif = path.with_suffix(".gif")
+    if gif.exists() or gif.is_symlink():
+        raise UserError(f"{path}: ffmpeg is not installed, and {gif}, the GIF to write instead, exists already; "
+                        "name another output or install ffmpeg")
+    return gif
+
+
 def animate(motions: list[Motion], labels: list[str], path: str | Path, fps: float = 25.0, up: str = "y") -> Path:
     """Write an animation of the motions side by side, resampled to ``fps`` and cut to the
-    shortest. ``.gif`` (Pillow) or ``.mp4`` (ffmpeg; without it a GIF beside it is written
-    instead). Returns the path written."""
+    shortest. ``.gif`` (Pillow) or ``.mp4`` (ffmpeg; without it a GIF beside it, see
+    animation_path). Returns the path written."""
     from matplotlib import animation
 
     plt = _pyplot()
     path = Path(path)
     if path.suffix.lower() not in ANIMATION_SUFFIXES:
         raise UserError(f"{path}: an animation is written as {' or '.join(ANIMATION_SUFFIXES)}")
-    if path.suffix.lower() == ".mp4" and not animation.writers.is_available("ffmpeg"):
-        path = path.with_suffix(".gif")
-        log.warning("ffmpeg is not installed: writing %s instead of an MP4", path)
+    written = animation_path(path)
+    if written != path:
+        log.warning("ffmpeg is not installed: writing %s instead of an MP4", written)
+    path = written
     writer = animation.FFMpegWriter(fps=fps) if path.suffix.lower() == ".mp4" else animation.PillowWriter(fps=fps)
     motions = _common_frames(motions, fps)
     points = [screen_positions(m, up) for m in motions]

@@ -23,8 +23,8 @@ def score(estimate: Motion, truth: Motion, joints: list[str] | None = None, unit
         raise UserError(f"{source[0]} has {estimate.num_frames} frames, {source[1]} {truth.num_frames}")
     if estimate.fps != truth.fps:
         raise UserError(f"{source[0]} is at {estimate.fps:g} fps, {source[1]} at {truth.fps:g} fps")
-    if not unit_mm > 0:
-        raise UserError(f"--unit-mm must be positive, got {unit_mm}")
+    if not 0 < unit_mm < np.inf:
+        raise UserError(f"--unit-mm must be a finite positive number, got {unit_mm}")
     if joints:
         unknown = [name for name in joints if name not in truth.skeleton.names]
         if unknown:
@@ -39,16 +39,19 @@ def score(estimate: Motion, truth: Motion, joints: list[str] | None = None, unit
     return {
         "estimate": source[0], "truth": source[1], "frames": truth.num_frames, "fps": truth.fps,
         "joints": truth.skeleton.num_joints, "unit_mm": unit_mm, "l1": l1_distance(est, gt),
-        "geodesic_deg": geodesic_deg(est, gt), "mpjpe_mm": mpjpe, "accel_error": accel,
+        "geodesic_deg": geodesic_deg(est, gt), "mpjpe_mm": mpjpe,
+        # An acceleration takes three frames; without them None (JSON null: JSON has no NaN).
+        "accel_error": accel if truth.num_frames >= 3 else None,
     }
 
 
 def format_score(result: dict) -> str:
+    accel = "n/a (needs 3 frames)" if result["accel_error"] is None else f"{result['accel_error']:.3f} mm/frame^2"
     return "\n".join([
         f"{result['estimate']} against {result['truth']}: {result['frames']} frames at {result['fps']:g} fps, "
         f"{result['joints']} joints",
         f"  L1 (Eq. 1)          {result['l1']:.4f}",
         f"  geodesic            {result['geodesic_deg']:.3f} deg",
         f"  MPJPE               {result['mpjpe_mm']:.2f} mm (root-relative, {result['unit_mm']:g} mm per file unit)",
-        f"  acceleration error  {result['accel_error']:.3f} mm/frame^2",
+        f"  acceleration error  {accel}",
     ])

@@ -17,7 +17,7 @@ import typing
 from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass, replace
 from typing import Any, Literal, Mapping
 
-from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.data.noise_config import NoiseConfig, noise_mix
 from motionrnn.errors import ConfigError
 
 TASKS = ("predictor", "smoother", "smoother_online")
@@ -68,6 +68,7 @@ class Trainer:
     log_every_n_steps: int = positive()
     progress_bar: bool | Literal["auto"]
     progress_every_s: float = positive(strict=False)
+    snapshot_every_n_steps: int | None = positive()  # keep a checkpoint every N steps (models/<name>/snapshots/)
 
 
 @dataclass(frozen=True)
@@ -104,7 +105,7 @@ class Augment:
 # The smoother's design (conf/config.yaml, `smoother:`): one line per key.
 @dataclass(frozen=True)
 class Smoother:
-    window: int = positive()
+    window: int = positive(minimum=3, strict=False)  # the acceleration loss needs 3 frames
     fusion: Literal["none", "mean", "gate"]  # models.smoother.FUSIONS (kept from importing torch models
     taps: list                               # into every stage's code deps; tests/test_config.py compares)
     base: Literal["none", "kalman_rts", "kalman_forward"]  # models.smoother.BASES
@@ -130,8 +131,15 @@ class Pipeline:
 
 
 @dataclass(frozen=True)
+class Tuning:
+    max_frames: int = positive()
+    grid: Literal["full", "small"]  # evaluation.smoothing.GRIDS
+
+
+@dataclass(frozen=True)
 class Evaluation:
     classical: bool
+    tuning: Tuning
     realistic_noise: NoiseConfig
     predictors: list
     compare_with: list
@@ -301,6 +309,9 @@ def parse(cfg: Mapping) -> Settings:
     """The composed configuration (conf/ through Hydra, or params.yaml) as Settings."""
     raw = scale_noise(dict(cfg))
     settings = _section(Settings, raw, "")
+    # the causal model's settings and the training noise mix, checked now rather than in training
+    settings.smoother_for("smoother_online")
+    noise_mix(raw["noise"], settings.smoother.training_mix)
     return replace(settings, raw=raw)
 
 

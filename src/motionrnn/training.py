@@ -101,7 +101,8 @@ def git_commit() -> str:
 # logs, and changes to its logging must not cost a retraining.
 WEIGHT_MODULES = ("motionrnn.models.tasks", "motionrnn.models.smoother_task", "motionrnn.data.datamodules")
 # Trainer keys that change how a run goes, not what it learns.
-_NOT_WEIGHTS = ("max_minutes", "threads", "num_workers", "log_every_n_steps", "progress_bar", "progress_every_s")
+_NOT_WEIGHTS = ("max_minutes", "threads", "num_workers", "log_every_n_steps", "progress_bar", "progress_every_s",
+                "snapshot_every_n_steps")
 
 
 def weight_code() -> list[Path]:
@@ -203,6 +204,35 @@ class Progress(Callback):
                  _duration(left))
 
 
+class Snapshots(Callback):
+    """A checkpoint every ``every`` steps under ``folder`` (``step<N>.ckpt``) and one line per
+    snapshot in ``folder/snapshots.jsonl`` with its step and the training wall time up to it
+    (earlier attempts of a resumed run included): what an error-against-training-time curve reads."""
+
+    def __init__(self, every: int, folder: Path):
+        self.every, self.folder = every, Path(folder)
+        self._started, self._before = 0.0, 0.0
+
+    def on_train_start(self, trainer, pl_module):
+        self._started = time.perf_counter()
+        log_file = self.folder / "snapshots.jsonl"
+        if log_file.is_file():  # a resumed run: its earlier snapshots' time comes first
+            earlier = [json.loads(line) for line in log_file.read_text().splitlines() if line.strip()]
+            earlier = [e for e in earlier if e["step"] <= trainer.global_step]
+            self._before = earlier[-1]["wall_s"] if earlier else 0.0
+            log_file.write_text("".join(json.dumps(e) + "\n" for e in earlier))
+
+    def on_train_batch_end(self, trainer, pl_module, outputs, batch, batch_idx):
+        step = trainer.global_step
+        if step % self.every or not trainer.is_global_zero:
+            return
+        self.folder.mkdir(parents=True, exist_ok=True)
+        trainer.save_checkpoint(self.folder / f"step{step}.ckpt")
+        wall = self._before + time.perf_counter() - self._started
+        with open(self.folder / "snapshots.jsonl", "a", encoding="utf-8") as f:
+            f.write(json.dumps({"step": step, "wall_s": round(wall, 1), "checkpoint": f"step{step}.ckpt"}) + "\n")
+
+
 def train(settings: Settings, task: str, out_dir: Path, report_path: Path | None = None,
           run_id: str | None = None) -> dict:
     """Train ``task`` ('predictor', 'smoother' or 'smoother_online'); returns (and writes) the training report.
@@ -237,12 +267,15 @@ def train(settings: Settings, task: str, out_dir: Path, report_path: Path | None
     if task != "predictor" and trainer_cfg.smoother_max_steps is not None:
         max_steps = trainer_cfg.smoother_max_steps
     progress = Progress(max_steps, trainer_cfg.max_minutes, trainer_cfg.progress_every_s, not bar)
+    callbacks = [checkpoint, latest, stopping, progress]
+    if trainer_cfg.snapshot_every_n_steps:
+        callbacks.append(Snapshots(trainer_cfg.snapshot_every_n_steps, out_dir / "snapshots"))
     trainer = pl.Trainer(
         max_steps=max_steps, max_epochs=-1,
         max_time={"minutes": trainer_cfg.max_minutes} if trainer_cfg.max_minutes else None,
         accelerator=trainer_cfg.accelerator, devices=trainer_cfg.devices, strategy=trainer_cfg.strategy,
         gradient_clip_val=settings.optim.grad_clip, deterministic=trainer_cfg.deterministic, logger=logger,
-        callbacks=[checkpoint, latest, stopping, progress], check_val_every_n_epoch=trainer_cfg.val_every_n_epochs,
+        callbacks=callbacks, check_val_every_n_epoch=trainer_cfg.val_every_n_epochs,
         log_every_n_steps=trainer_cfg.log_every_n_steps, num_sanity_val_steps=0,
         enable_progress_bar=bar, enable_model_summary=False,
     )

@@ -55,7 +55,7 @@ def _cmu_index(cfg: Mapping) -> dict[tuple[int, int], dict[str, str]]:
     path = cfg.get("index")
     if not path or not Path(path).is_file():
         return {}
-    with open(path, newline="", encoding="utf-8", errors="replace") as f:
+    with open(path, newline="", encoding="utf-8-sig", errors="replace") as f:  # -sig: a BOM would hide 'Subject'
         rows = csv.DictReader(f)
         index = {}
         for row in rows:
@@ -187,7 +187,11 @@ def ingest_dataset(cfg: Mapping) -> IngestResult:
         chosen = varying_joints(result.motions, threshold)
         log.info("%s: joints: auto keeps %d of %d joints (%s)", cfg["name"], len(chosen),
                  result.motions[0].skeleton.num_joints, ", ".join(chosen))
-        result.motions = [_select(cfg, m, chosen, m.metadata.get("source", m.name)) for m in result.motions]
+        try:
+            result.motions = [_select(cfg, m, chosen, m.metadata.get("source", m.name)) for m in result.motions]
+        except ConfigError:  # no tree of moving joints common to all files: name two whose skeletons differ
+            _check_one_topology(cfg, result.motions)
+            raise
     _check_one_topology(cfg, result.motions)
     result.motions = [canonicalize(m) for m in result.motions]
     result.test_motions.sort()
@@ -206,10 +210,12 @@ def _select(cfg: Mapping, motion: Motion, joints: list[str], path: str) -> Motio
 
 
 def _check_one_topology(cfg: Mapping, motions: list[Motion]) -> None:
-    reference = motions[0].skeleton
     for motion in motions[1:]:
-        if not motion.skeleton.same_topology(reference):
-            raise UserError(
-                f"dataset '{cfg['name']}': {motion.metadata.get('source')} has another joint hierarchy than "
-                f"{motions[0].metadata.get('source')}; select the same joints (config key '{cfg['name']}.joints')"
-            )
+        if not motion.skeleton.same_topology(motions[0].skeleton):
+            from motionrnn.inference import check_same_skeleton  # says which joints differ
+
+            try:
+                check_same_skeleton(motions[0], motion)
+            except UserError as exc:
+                raise UserError(f"dataset '{cfg['name']}': {exc}; select the same joints (config key "
+                                f"'{cfg['name']}.joints')") from None

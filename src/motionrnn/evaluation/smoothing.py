@@ -82,13 +82,24 @@ def tuning_set(validation: NoisySet, train: NoisySet, max_frames: int) -> NoisyS
                     validation.views + [train.views[i] for i in keep])
 
 
+GRIDS = ("full", "small")
+
+
+def search_grid(grid: dict[str, list], size: str) -> dict[str, list]:
+    """A method's parameter grid: ``full``, or ``small``, the middle value of each parameter only
+    (one point: smoke runs that check the wiring, not the tuning)."""
+    if size not in GRIDS:
+        raise ValueError(f"grid size must be one of {GRIDS}, got {size!r}")
+    return grid if size == "full" else {k: [v[len(v) // 2]] for k, v in grid.items()}
+
+
 def choose_parameters(tuning: NoisySet, fps: float, metric: str | tuple[str, ...] = "l1",
                       skeletons: dict[str, Skeleton] | None = None, unit_mm: float = 1.0,
-                      methods: tuple[str, ...] | None = None) -> dict:
-    """Per classical method (of ``methods``, default all), the grid point with the lowest mean of
-    ``metric`` over the motions of ``tuning``: {method: params}. With a tuple of metrics,
-    {metric: {method: params}}, each grid point run once per motion. The position metrics need
-    ``skeletons`` (motion name -> Skeleton)."""
+                      methods: tuple[str, ...] | None = None, grid: str = "full") -> dict:
+    """Per classical method (of ``methods``, default all), the point of its ``grid`` (search_grid)
+    with the lowest mean of ``metric`` over the motions of ``tuning``: {method: params}. With a
+    tuple of metrics, {metric: {method: params}}, each grid point run once per motion. The
+    position metrics need ``skeletons`` (motion name -> Skeleton)."""
     metrics = (metric,) if isinstance(metric, str) else tuple(metric)
     unknown = [m for m in metrics if m not in METRICS]
     if unknown:
@@ -98,10 +109,11 @@ def choose_parameters(tuning: NoisySet, fps: float, metric: str | tuple[str, ...
         raise ValueError("the position metrics need a skeleton for every tuning motion")
     chosen = {m: {} for m in metrics}
     for name in methods or CLASSICAL:
-        method, grid = CLASSICAL[name]
+        method, points = CLASSICAL[name]
+        points = search_grid(points, grid)
         best = {m: (np.inf, None) for m in metrics}
-        for values in itertools.product(*grid.values()):
-            params = dict(zip(grid, values))
+        for values in itertools.product(*points.values()):
+            params = dict(zip(points, values))
             scores = {m: [] for m in metrics}
             for motion, clean, (a, b) in zip(tuning.names, tuning.clean, tuning.views):
                 est = method(a, b, fps, **params)
@@ -181,7 +193,7 @@ def bias_floor(data: NoisySet, noise: NoiseConfig, seed: int, skeletons: dict[st
 
 
 def imprecision_only(test: NoisySet, tuning: NoisySet, noise: NoiseConfig, seed: int, skeletons: dict[str, Skeleton],
-                     unit_mm: float, fps: float) -> dict[str, dict[str, float]]:
+                     unit_mm: float, fps: float, grid: str = "full") -> dict[str, dict[str, float]]:
     """What smoothing over time removes of the imprecision alone: the clean motions of ``test``
     with ``noise``'s imprecision only (no bias, lost tracking, dead views or dropped frames), and
     per metric the views' per-frame mean and the RTS smoother, its parameters chosen for that
@@ -190,7 +202,7 @@ def imprecision_only(test: NoisySet, tuning: NoisySet, noise: NoiseConfig, seed:
     jitter = dataclasses.replace(noise, bias_mean=0.0, bias_std=0.0, p=0.0, dead_view_fraction=0.0,
                                  dropped_frame_p=0.0)
     noisy, tuned_on = (synthesize_set(d.names, d.clean, jitter, seed) for d in (test, tuning))
-    chosen = choose_parameters(tuned_on, fps, METRICS, skeletons, unit_mm, methods=("kalman_rts",))
+    chosen = choose_parameters(tuned_on, fps, METRICS, skeletons, unit_mm, methods=("kalman_rts",), grid=grid)
     rts = CLASSICAL["kalman_rts"][0]
     per_metric = {("kalman_rts", m): (lambda a, b, p=chosen[m]["kalman_rts"]: rts(a, b, fps, **p)) for m in METRICS}
     rows, _ = evaluate_set(noisy, {"view_mean": lambda a, b: FIXED["view_mean"](a, b, fps)}, skeletons, unit_mm,

@@ -24,11 +24,6 @@ from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.tracking import flat_metrics
 from motionrnn.training import SMOOTHERS
 
-# Classical parameters are chosen on the validation motions and on training motions up to this many
-# frames (on CMU, the 5 validation motions alone chose worse parameters for the test motions): every
-# grid point runs on every one, and Human3.6M's training subjects alone hold about 150,000 frames.
-TUNING_FRAMES = 20_000
-
 METRIC_LABELS = {"l1": "L1 (Eq. 1)", "geodesic_deg": "geodesic (deg)", "mpjpe_mm": "MPJPE (mm)",
                  "accel_error": "acceleration error (mm/frame²)"}
 
@@ -131,7 +126,9 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     fps, unit_mm = motions[0].fps, float(dataset.get("unit_mm", 1.0))
     noisy = Path(get(cfg, "paths.noisy"))
     test, _ = load_noisy_set(noisy / "test.npz")
-    tuning = tuning_set(*(load_noisy_set(noisy / f"{split}.npz")[0] for split in ("validation", "train")), TUNING_FRAMES)
+    search = get(cfg, "evaluation.tuning")
+    tuning = tuning_set(*(load_noisy_set(noisy / f"{split}.npz")[0] for split in ("validation", "train")),
+                        search["max_frames"])
     learned = learned_methods(cfg)
     out = Path(get(cfg, "paths.reports")) / "smoothing"
     forms = {
@@ -144,7 +141,7 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     text = [f"# Smoothing on the test split of {dataset['name']} ({len(test)} whole motions)\n\n"
             f"Test motions: {', '.join(test.names)}.\n\n"
             f"Classical parameters are chosen on the validation motions and training motions ({len(tuning)} motions, "
-            f"at most {TUNING_FRAMES} frames; a classical method learns nothing from them) under the same noise, separately for each metric: each column shows a method with the parameters that minimise that column's metric. The learned "
+            f"at most {search['max_frames']} frames; a classical method learns nothing from them) under the same noise, separately for each metric: each column shows a method with the parameters that minimise that column's metric. The learned "
             "models are one checkpoint each (chosen on validation). Paired differences are learned minus the best "
             "classical method on that metric (the best causal one for the online model), per test motion; the "
             "interval is a 95% percentile bootstrap of their mean over motions.\n"]
@@ -152,7 +149,7 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
     first_estimates = None
     with_classical = bool(get(cfg, "evaluation.classical"))
     for key, (title, test_set, tuned_on, noise) in forms.items():
-        chosen = choose_parameters(tuned_on, fps, METRICS, skeletons, unit_mm) if with_classical else {}
+        chosen = choose_parameters(tuned_on, fps, METRICS, skeletons, unit_mm, grid=search["grid"]) if with_classical else {}
         methods = {name: (lambda a, b, f=f: f(a, b, fps)) for name, f in FIXED.items()}
         per_metric = {}
         for name, (method, _) in CLASSICAL.items() if with_classical else ():
@@ -164,7 +161,8 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
         summary, floor = summarize(rows), bias_floor(test_set, noise, seed, skeletons, unit_mm)
         limits = {"bias_floor": floor}
         if with_classical:
-            limits["imprecision_only"] = imprecision_only(test_set, tuned_on, noise, seed, skeletons, unit_mm, fps)
+            limits["imprecision_only"] = imprecision_only(test_set, tuned_on, noise, seed, skeletons, unit_mm, fps,
+                                                          search["grid"])
         comparisons = _comparisons(rows, summary, learned, seed) if with_classical else []
         for r in rows:
             csv_rows.append({"noise": key, **r})

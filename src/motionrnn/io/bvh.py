@@ -122,6 +122,12 @@ def _parse_hierarchy(path: Path, lines: list[str], motion_line: int) -> list[_Jo
                 raise DataFormatError(
                     path, f"CHANNELS {count_tok} lists {bad[0]!r}, not a channel name (wrong channel count?)", lineno
                 )
+            lowered = [n.lower() for n in names]
+            repeated = next((n for i, n in enumerate(names) if n.lower() in lowered[:i]), None)
+            # An axis rotated twice has no Euler order that the writer can give back; a position twice loses one.
+            if repeated is not None:
+                raise DataFormatError(path, f"CHANNELS {count_tok} lists {repeated!r} twice; a joint has each "
+                                            "channel at most once", lineno)
             if not stack or stack[-1] is None:
                 raise DataFormatError(path, "CHANNELS outside of a joint", lineno)
             joints[stack[-1]].channels = names  # as spelled, so that a written file keeps them
@@ -176,6 +182,12 @@ def _parse_frames(path: Path, lines: list[str], start: int, num_channels: int) -
         fields = lines[idx].split()
         if not fields:
             continue
+        if len(rows) == num_frames:
+            # Refused, not ignored: text after the declared frames is frames that 'Frames:' does
+            # not count (they would be lost without a word) or not motion data at all.
+            extra = sum(1 for line in lines[idx:] if line.strip())
+            raise DataFormatError(path, f"{extra} line(s) after the last of the {num_frames} declared frames "
+                                        f"('Frames: {num_frames}' too small, or text that is not a frame)", idx + 1)
         if len(fields) != num_channels:
             last = not any(line.strip() for line in lines[idx + 1 :])
             hint = " (truncated file?)" if last and len(fields) < num_channels else ""

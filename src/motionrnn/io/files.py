@@ -13,17 +13,18 @@ from motionrnn.errors import DataFormatError, UserError
 
 
 def read_text(path: str | Path) -> str:
-    """The text of a file, transparently gunzipped when its name ends in .gz; a missing,
-    unreadable or blank file is a DataFormatError."""
+    """The text of a file, transparently gunzipped when its name ends in .gz, without a UTF-8
+    byte-order mark (Windows tools write one); a missing, unreadable or blank file is a
+    DataFormatError."""
     path = Path(path)
     if not path.is_file():
         raise DataFormatError(path, "no such file")
     try:
         if path.suffix == ".gz":
-            with gzip.open(path, "rt", encoding="utf-8") as f:
+            with gzip.open(path, "rt", encoding="utf-8-sig") as f:
                 text = f.read()
         else:
-            text = path.read_text(encoding="utf-8")
+            text = path.read_text(encoding="utf-8-sig")
     except (OSError, EOFError, zlib.error, UnicodeDecodeError) as exc:  # zlib: a corrupt deflate stream
         raise DataFormatError(path, f"cannot be read ({exc})") from exc
     if not text.strip():

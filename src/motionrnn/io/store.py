@@ -67,12 +67,34 @@ def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
                 np.lib.format.write_array(f, np.asanyarray(value), allow_pickle=False)
 
 
+# The arrays of a motion store and their shapes (see check_arrays): N motions, F frames, J joints.
+STORE_ARRAYS = {
+    "names": ("N",), "subjects": ("N",), "actions": ("N",), "fps": ("N",), "metadata": ("N",),
+    "joint_names": ("J",), "parents": ("J",), "offsets": ("N", "J", 3),
+    "rotations": ("F", "J", 4), "root_positions": ("F", 3), "info": (),
+}
+TRANSLATION_ARRAYS = {"has_translations": ("N",), "translations": ("F", "J", 3)}
+
+
 def load_store(path: str | Path) -> tuple[list[Motion], dict]:
-    """Motions (float64 in memory) and the store's info dict."""
+    """Motions (float64 in memory) and the store's info dict. A store with missing or
+    inconsistent arrays or non-finite values is a DataFormatError naming the file."""
     path = Path(path)
     data = read_npz(path, "motion store")
     if int(data.get("format_version", -1)) != FORMAT_VERSION:
         raise DataFormatError(path, f"motion store format {data.get('format_version')} is not {FORMAT_VERSION}")
+    translated = "has_translations" in data or "translations" in data
+    check_arrays(path, "motion store", data, {**STORE_ARRAYS, **(TRANSLATION_ARRAYS if translated else {})},
+                 finite=("offsets", "fps", "rotations", "root_positions", "translations"))
+    if not len(data["names"]):
+        raise DataFormatError(path, "the motion store holds no motions")
+    try:
+        return _motions(data), json.loads(str(data["info"]))
+    except ValueError as exc:  # the joint tree (Skeleton), fps > 0 (Motion), metadata and info (JSON)
+        raise DataFormatError(path, f"not a valid motion store ({exc})") from None
+
+
+def _motions(data: dict[str, np.ndarray]) -> list[Motion]:
     names = [str(n) for n in data["joint_names"]]
     motions = []
     starts = data["frame_start"]
@@ -93,7 +115,50 @@ def load_store(path: str | Path) -> tuple[list[Motion], dict]:
                 translations=translations,
             )
         )
-    return motions, json.loads(str(data["info"]))
+    return motions
+
+
+def check_arrays(path: Path, what: str, data: dict[str, np.ndarray], shapes: dict[str, tuple],
+                 finite: tuple[str, ...]) -> None:
+    """Refuse, naming the file, an .npz of items (motions) concatenated along time whose arrays
+    do not fit ``shapes``: each named array present, of that shape, where a letter is a size
+    that every array using it shares (N items, F frames, J joints); ``frame_start`` the N + 1
+    frame indices from 0 to F, rising at every item; the arrays of ``finite`` that are present
+    numbers without NaN or infinity (the first bad one named by item and frame). ``names`` is
+    the items' names."""
+    missing = next((key for key in ("frame_start", *shapes) if key not in data), None)
+    if missing is not None:
+        raise DataFormatError(path, f"not a {what}: it lacks the array {missing!r}")
+    sizes: dict[str, int] = {}
+    for key, shape in shapes.items():
+        actual = data[key].shape
+        if len(actual) == len(shape):  # the first array with a letter gives its size
+            sizes.update((dim, n) for dim, n in zip(shape, actual) if isinstance(dim, str) and dim not in sizes)
+        expected = tuple(sizes.get(dim, dim) for dim in shape)
+        if actual != expected:
+            raise DataFormatError(path, f"{what}: array {key!r} has shape {_shape(actual)}, "
+                                        f"expected {_shape(expected)}")
+    starts, items, frames = data["frame_start"], data["names"], sizes["F"]
+    if (starts.shape != (len(items) + 1,) or not np.issubdtype(starts.dtype, np.integer) or starts[0] != 0
+            or np.any(starts[1:] <= starts[:-1]) or starts[-1] != frames):
+        raise DataFormatError(path, f"{what}: its frame index 'frame_start' must rise from 0 to {frames} (the frame "
+                                    f"count) at each of the {len(items)} motions")
+    for key in (k for k in finite if k in shapes):
+        values = data[key]
+        if not np.issubdtype(values.dtype, np.number):
+            raise DataFormatError(path, f"{what}: array {key!r} holds {values.dtype} values, not numbers")
+        bad = ~np.isfinite(values).all(axis=tuple(range(1, values.ndim)))  # per item or frame
+        if bad.any():
+            first = int(np.argmax(bad))
+            item = int(np.searchsorted(starts, first, side="right")) - 1 if shapes[key][0] == "F" else first
+            frame = f", frame {first - starts[item]}" if shapes[key][0] == "F" else ""
+            raise DataFormatError(path, f"{what}: array {key!r} holds NaN or infinite values "
+                                        f"(first in motion {str(items[item])!r}{frame})")
+
+
+def _shape(shape: tuple) -> str:
+    """A shape as numpy prints it, letters unquoted: (F, 5, 4), (3,)."""
+    return f"({', '.join(map(str, shape))}{',' if len(shape) == 1 else ''})"
 
 
 def read_npz(path: str | Path, what: str) -> dict[str, np.ndarray]:

@@ -11,7 +11,7 @@ import numpy as np
 
 from motionrnn.errors import DataFormatError
 from motionrnn.io.files import atomic_output
-from motionrnn.io.store import read_npz, write_npz
+from motionrnn.io.store import check_arrays, read_npz, write_npz
 
 _VIEWS = ("a", "b")
 
@@ -63,12 +63,24 @@ def save_noisy_set(path: str | Path, data: NoisySet, info: dict | None = None) -
         write_npz(tmp, arrays)
 
 
+# The arrays of a noisy view set and their shapes (store.check_arrays): N motions, F frames, J joints.
+NOISY_SET_ARRAYS = {"names": ("N",), "clean": ("F", "J", 4), "info": ()} | {
+    f"{key}_{v}": shape for v in _VIEWS
+    for key, shape in (("rotations", ("F", "J", 4)), ("lost", ("F", "J")), ("valid", ("F",)), ("scales", ("N", 3)),
+                       ("dead", ("N",)))
+}
+
+
 def load_noisy_set(path: str | Path) -> tuple[NoisySet, dict]:
+    """The set and its info dict; one with missing or inconsistent arrays or non-finite values
+    is a DataFormatError naming the file."""
     data = read_npz(path, "noisy view set")
+    check_arrays(Path(path), "noisy view set", data, NOISY_SET_ARRAYS,
+                 finite=("clean", *(f"{key}_{v}" for key in ("rotations", "scales") for v in _VIEWS)))
     try:
         return _noisy_set(data), json.loads(str(data["info"]))
-    except KeyError as exc:  # another .npz, e.g. a motion store
-        raise DataFormatError(path, f"not a noisy view set: it lacks the array {exc.args[0]!r}") from None
+    except ValueError as exc:  # info (JSON)
+        raise DataFormatError(path, f"not a valid noisy view set ({exc})") from None
 
 
 def _noisy_set(data: dict[str, np.ndarray]) -> NoisySet:
