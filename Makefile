@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 # Stage commands in dvc.yaml call `python`: make it the project's interpreter.
 export PATH := $(BIN):$(PATH)
 
-.PHONY: setup repro own-data test params bench data-check link-data clean
+.PHONY: setup repro own-data test params deps bench data-check link-data clean
 
 setup: $(STAMP)
 
@@ -41,7 +41,7 @@ own-data: setup
 	@test -n "$(BVH)" || { echo "usage: make own-data BVH=/path/to/folder [TEST=/path/to/folder] [PROFILE=cpu]" >&2; exit 2; }
 	@test -d "$(BVH)" || { echo "$(BVH): no such folder" >&2; exit 2; }
 	@test -z "$(TEST)" -o -d "$(TEST)" || { echo "$(TEST): no such folder" >&2; exit 2; }
-	python -m motionrnn.config setup=own_data trainer=$(PROFILE) dataset.root="$$(cd "$(BVH)" && pwd -P)" \
+	python -m motionrnn.pipeline.config setup=own_data trainer=$(PROFILE) dataset.root="$$(cd "$(BVH)" && pwd -P)" \
 		$(if $(TEST),+dataset.test_root="$$(cd "$(TEST)" && pwd -P)")
 	dvc repro evaluate_smoother evaluate_predictor
 
@@ -49,7 +49,11 @@ test: setup
 	python -m pytest
 
 params: setup
-	python -m motionrnn.config
+	python -m motionrnn.pipeline.config
+
+# dvc.yaml's code deps from the import closure of each stage's command (tests/test_stage_deps.py checks them)
+deps: setup
+	python -m motionrnn.pipeline.codedeps
 
 bench: setup data-check
 	python benchmarks/ingest.py --repro --output reports/benchmarks/ingest.json

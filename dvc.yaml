@@ -1,29 +1,33 @@
 # The pipeline. Each stage's code is one module in src/motionrnn/stages/; parameters come from
 # params.yaml, which is conf/ composed (`make params`, or `dvc exp run -S ...`).
-# Code deps: every src file a stage's command imports, transitively (motionrnn.codedeps;
+# Code deps: every src file a stage's command imports, transitively (motionrnn.pipeline.codedeps;
 # tests/test_stage_deps.py fails when a stage's imports outgrow its deps).
 stages:
   ingest:
-    cmd: python -m motionrnn.stages.ingest
+    cmd: python -m motionrnn.pipeline.stages.ingest
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/baselines/__init__.py
-      - src/motionrnn/baselines/kalman.py
-      - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/dataset_config.py
       - src/motionrnn/data/ingest.py
-      - src/motionrnn/data/noise.py
       - src/motionrnn/data/noise_config.py
-      - src/motionrnn/data/resample.py
       - src/motionrnn/errors.py
-      - src/motionrnn/geometry
-      - src/motionrnn/inference.py
-      - src/motionrnn/io
-      - src/motionrnn/models
+      - src/motionrnn/geometry/__init__.py
+      - src/motionrnn/geometry/kinematics.py
+      - src/motionrnn/geometry/quaternion.py
+      - src/motionrnn/io/__init__.py
+      - src/motionrnn/io/asfamc.py
+      - src/motionrnn/io/bvh.py
+      - src/motionrnn/io/files.py
+      - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/store.py
       - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/ingest.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/ingest.py
+      - src/motionrnn/sections.py
       # every configured dataset's folder (from params.yaml), so that a changed folder reruns
       # ingest: the extra datasets live under paths.raw; the smoother's and the predictor's folders
       # and dataset.test_root may lie anywhere (a repeated or nested dep is fine for DVC)
@@ -40,11 +44,11 @@ stages:
       - data/ingested
 
   resample:
-    cmd: python -m motionrnn.stages.resample
+    cmd: python -m motionrnn.pipeline.stages.resample
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/dataset_config.py
       - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/resample.py
       - src/motionrnn/data/summary.py
@@ -59,12 +63,21 @@ stages:
       - src/motionrnn/io/h36m.py
       - src/motionrnn/io/store.py
       - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/resample.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/resample.py
+      - src/motionrnn/sections.py
       - data/ingested
     params:
       - resample
+      - dataset.name
+      - dataset.min_frames
+      - prediction_dataset.name
+      - prediction_dataset.min_frames
+      - extra_datasets
+      - paths.ingested
       - paths.resampled
       - paths.reports
     outs:
@@ -74,11 +87,11 @@ stages:
           cache: false
 
   synthesize_noise:
-    cmd: python -m motionrnn.stages.synthesize_noise
+    cmd: python -m motionrnn.pipeline.stages.synthesize_noise
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/dataset_config.py
       - src/motionrnn/data/noise.py
       - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/noisy_splits.py
@@ -92,9 +105,12 @@ stages:
       - src/motionrnn/geometry/quaternion.py
       - src/motionrnn/io
       - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/synthesize_noise.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/synthesize_noise.py
+      - src/motionrnn/sections.py
       - data/resampled
     params:
       - seed
@@ -104,8 +120,10 @@ stages:
       - prediction_dataset.name
       - prediction_dataset.split
       - pipeline.predictor
+      - paths.resampled
       - paths.splits
       - paths.noisy
+      - paths.reports
     outs:
       - data/splits
       - data/noisy
@@ -116,204 +134,82 @@ stages:
       - reports/data/noise_example.png:
           cache: false
 
-  train_predictor:
-    cmd: python -m motionrnn.stages.train predictor
-    deps:
-      - src/motionrnn/__init__.py
-      - src/motionrnn/baselines/__init__.py
-      - src/motionrnn/baselines/kalman.py
-      - src/motionrnn/codedeps.py
-      - src/motionrnn/config.py
-      - src/motionrnn/data/__init__.py
-      - src/motionrnn/data/augment.py
-      - src/motionrnn/data/datamodules.py
-      - src/motionrnn/data/noise.py
-      - src/motionrnn/data/noise_config.py
-      - src/motionrnn/data/windows.py
-      - src/motionrnn/errors.py
-      - src/motionrnn/geometry
-      - src/motionrnn/io
-      - src/motionrnn/models/__init__.py
-      - src/motionrnn/models/losses.py
-      - src/motionrnn/models/network.py
-      - src/motionrnn/models/predictor.py
-      - src/motionrnn/models/smoother.py
-      - src/motionrnn/models/smoother_task.py
-      - src/motionrnn/models/tasks.py
-      - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/train.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/training.py
-      - data/resampled
-      - data/splits
-    params:
-      - seed
-      - model
-      - trainer
-      - optim
-      - predictor
-      - prediction_dataset.name
-      - pipeline.predictor
-    outs:
-      - models/predictor:
-          persist: true   # an interrupted run resumes from its last checkpoint
-    metrics:
-      - reports/train/predictor.json:
-          cache: false
-
-  train_predictor_gru:   # the predictor with QuaterNet's cell, beside the paper's LSTM
-    cmd: python -m motionrnn.stages.train predictor --name predictor_gru model.cell=gru
-    deps:
-      - src/motionrnn/__init__.py
-      - src/motionrnn/baselines/__init__.py
-      - src/motionrnn/baselines/kalman.py
-      - src/motionrnn/codedeps.py
-      - src/motionrnn/config.py
-      - src/motionrnn/data/__init__.py
-      - src/motionrnn/data/augment.py
-      - src/motionrnn/data/datamodules.py
-      - src/motionrnn/data/noise.py
-      - src/motionrnn/data/noise_config.py
-      - src/motionrnn/data/windows.py
-      - src/motionrnn/errors.py
-      - src/motionrnn/geometry
-      - src/motionrnn/io
-      - src/motionrnn/models/__init__.py
-      - src/motionrnn/models/losses.py
-      - src/motionrnn/models/network.py
-      - src/motionrnn/models/predictor.py
-      - src/motionrnn/models/smoother.py
-      - src/motionrnn/models/smoother_task.py
-      - src/motionrnn/models/tasks.py
-      - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/train.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/training.py
-      - data/resampled
-      - data/splits
-    params:
-      - seed
-      - model
-      - trainer
-      - optim
-      - predictor
-      - prediction_dataset.name
-      - pipeline.predictor
-    outs:
-      - models/predictor_gru:
-          persist: true   # an interrupted run resumes from its last checkpoint
-    metrics:
-      - reports/train/predictor_gru.json:
-          cache: false
-
-  train_smoother:      # the offline model (`motionrnn smooth`)
-    cmd: python -m motionrnn.stages.train smoother
-    deps:
-      - src/motionrnn/__init__.py
-      - src/motionrnn/baselines/__init__.py
-      - src/motionrnn/baselines/kalman.py
-      - src/motionrnn/codedeps.py
-      - src/motionrnn/config.py
-      - src/motionrnn/data/__init__.py
-      - src/motionrnn/data/augment.py
-      - src/motionrnn/data/datamodules.py
-      - src/motionrnn/data/noise.py
-      - src/motionrnn/data/noise_config.py
-      - src/motionrnn/data/windows.py
-      - src/motionrnn/errors.py
-      - src/motionrnn/geometry
-      - src/motionrnn/io
-      - src/motionrnn/models/__init__.py
-      - src/motionrnn/models/losses.py
-      - src/motionrnn/models/network.py
-      - src/motionrnn/models/predictor.py
-      - src/motionrnn/models/smoother.py
-      - src/motionrnn/models/smoother_task.py
-      - src/motionrnn/models/tasks.py
-      - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/train.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/training.py
-      - data/noisy
-    params:
-      - seed
-      - model
-      - trainer
-      - optim
-      - smoother
-      - noise
-      - dataset.name
-      - dataset.unit_mm
-    outs:
-      - models/smoother:
-          persist: true
-    metrics:
-      - reports/train/smoother.json:
-          cache: false
-
-  train_smoother_online:   # the causal model (`motionrnn smooth --online`)
-    cmd: python -m motionrnn.stages.train smoother_online
-    deps:
-      - src/motionrnn/__init__.py
-      - src/motionrnn/baselines/__init__.py
-      - src/motionrnn/baselines/kalman.py
-      - src/motionrnn/codedeps.py
-      - src/motionrnn/config.py
-      - src/motionrnn/data/__init__.py
-      - src/motionrnn/data/augment.py
-      - src/motionrnn/data/datamodules.py
-      - src/motionrnn/data/noise.py
-      - src/motionrnn/data/noise_config.py
-      - src/motionrnn/data/windows.py
-      - src/motionrnn/errors.py
-      - src/motionrnn/geometry
-      - src/motionrnn/io
-      - src/motionrnn/models/__init__.py
-      - src/motionrnn/models/losses.py
-      - src/motionrnn/models/network.py
-      - src/motionrnn/models/predictor.py
-      - src/motionrnn/models/smoother.py
-      - src/motionrnn/models/smoother_task.py
-      - src/motionrnn/models/tasks.py
-      - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/train.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/training.py
-      - data/noisy
-    params:
-      - seed
-      - model
-      - trainer
-      - optim
-      - smoother
-      - noise
-      - dataset.name
-      - dataset.unit_mm
-    outs:
-      - models/smoother_online:
-          persist: true
-    metrics:
-      - reports/train/smoother_online.json:
-          cache: false
+  # The four models, one stage each (`dvc repro train@smoother`): the predictor with the paper's LSTM
+  # and with QuaterNet's GRU cell, the offline smoother (`motionrnn smooth --learned`) and the causal
+  # one (`--online`). Each item names the data its task reads and the params beyond the four all share
+  # (param_a, param_b: the predictor has one, listed twice; DVC reads it once); `args` changes
+  # params.yaml keys for that training only (model.cell=gru).
+  train:
+    foreach:
+      predictor: {task: predictor, args: "", data: data/splits, section: predictor,
+                  dataset: prediction_dataset.name, param_a: pipeline.predictor, param_b: pipeline.predictor}
+      predictor_gru: {task: predictor, args: model.cell=gru, data: data/splits, section: predictor,
+                      dataset: prediction_dataset.name, param_a: pipeline.predictor, param_b: pipeline.predictor}
+      smoother: {task: smoother, args: "", data: data/noisy, section: smoother, dataset: dataset.name,
+                 param_a: noise, param_b: dataset.unit_mm}
+      smoother_online: {task: smoother_online, args: "", data: data/noisy, section: smoother,
+                        dataset: dataset.name, param_a: noise, param_b: dataset.unit_mm}
+    do:
+      cmd: python -m motionrnn.pipeline.stages.train ${item.task} --name ${key} ${item.args}
+      deps:
+        - src/motionrnn/__init__.py
+        - src/motionrnn/baselines/__init__.py
+        - src/motionrnn/baselines/kalman.py
+        - src/motionrnn/data/__init__.py
+        - src/motionrnn/data/augment.py
+        - src/motionrnn/data/datamodules.py
+        - src/motionrnn/data/dataset_config.py
+        - src/motionrnn/data/noise.py
+        - src/motionrnn/data/noise_config.py
+        - src/motionrnn/data/windows.py
+        - src/motionrnn/errors.py
+        - src/motionrnn/geometry
+        - src/motionrnn/io
+        - src/motionrnn/models/__init__.py
+        - src/motionrnn/models/losses.py
+        - src/motionrnn/models/network.py
+        - src/motionrnn/models/predictor.py
+        - src/motionrnn/models/smoother.py
+        - src/motionrnn/models/smoother_task.py
+        - src/motionrnn/models/tasks.py
+        - src/motionrnn/motion.py
+        - src/motionrnn/pipeline/__init__.py
+        - src/motionrnn/pipeline/codedeps.py
+        - src/motionrnn/pipeline/config.py
+        - src/motionrnn/pipeline/settings.py
+        - src/motionrnn/pipeline/stages/__init__.py
+        - src/motionrnn/pipeline/stages/train.py
+        - src/motionrnn/pipeline/tracking.py
+        - src/motionrnn/pipeline/training.py
+        - src/motionrnn/sections.py
+        - data/resampled
+        - ${item.data}
+      params:
+        - seed
+        - model
+        - trainer
+        - optim
+        - ${item.section}
+        - ${item.dataset}
+        - ${item.param_a}
+        - ${item.param_b}
+        - paths
+      outs:
+        - models/${key}:
+            persist: true   # an interrupted run resumes from its last checkpoint
+      metrics:
+        - reports/train/${key}.json:
+            cache: false
 
   evaluate_predictor:
-    cmd: python -m motionrnn.stages.evaluate_predictor
+    cmd: python -m motionrnn.pipeline.stages.evaluate_predictor
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/dataset_config.py
       - src/motionrnn/data/noise_config.py
       - src/motionrnn/errors.py
       - src/motionrnn/evaluation/__init__.py
-      - src/motionrnn/evaluation/evaluate_prediction.py
       - src/motionrnn/evaluation/h36m_protocol.py
       - src/motionrnn/evaluation/prediction.py
       - src/motionrnn/evaluation/prediction_report.py
@@ -330,10 +226,14 @@ stages:
       - src/motionrnn/models/predictor.py
       - src/motionrnn/models/tasks.py
       - src/motionrnn/motion.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/evaluate_predictor.py
-      - src/motionrnn/tracking.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/evaluate_prediction.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/evaluate_predictor.py
+      - src/motionrnn/pipeline/tracking.py
+      - src/motionrnn/sections.py
       - conf/reported/table3.csv
       - data/resampled
       - models/predictor   # one per folder of evaluation.predictors
@@ -344,6 +244,9 @@ stages:
       - evaluation.predictors
       - evaluation.compare_with
       - pipeline.predictor
+      - paths.resampled
+      - paths.models
+      - paths.reports
     metrics:
       - reports/prediction/metrics.json:
           cache: false
@@ -359,38 +262,36 @@ stages:
           cache: false
 
   evaluate_smoother:
-    cmd: python -m motionrnn.stages.evaluate_smoother
+    cmd: python -m motionrnn.pipeline.stages.evaluate_smoother
     deps:
       - src/motionrnn/__init__.py
       - src/motionrnn/baselines/__init__.py
       - src/motionrnn/baselines/filters.py
       - src/motionrnn/baselines/kalman.py
-      - src/motionrnn/codedeps.py
-      - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
-      - src/motionrnn/data/augment.py
-      - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/dataset_config.py
       - src/motionrnn/data/noise.py
       - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/resample.py
-      - src/motionrnn/data/windows.py
       - src/motionrnn/errors.py
       - src/motionrnn/evaluation/__init__.py
       - src/motionrnn/evaluation/metrics.py
       - src/motionrnn/evaluation/smoothing.py
-      - src/motionrnn/evaluation/smoothing_report.py
       - src/motionrnn/evaluation/statistics.py
       - src/motionrnn/geometry
       - src/motionrnn/inference.py
       - src/motionrnn/io
       - src/motionrnn/models
       - src/motionrnn/motion.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/evaluate_smoothing.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/evaluate_smoother.py
+      - src/motionrnn/pipeline/tracking.py
       - src/motionrnn/render.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/evaluate_smoother.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/training.py
+      - src/motionrnn/sections.py
       - data/resampled
       - data/noisy
       - models/smoother
@@ -402,6 +303,10 @@ stages:
       - dataset.name
       - dataset.unit_mm
       - model.cell
+      - paths.resampled
+      - paths.noisy
+      - paths.models
+      - paths.reports
     metrics:
       - reports/smoothing/metrics.json:
           cache: false
@@ -427,19 +332,18 @@ stages:
   # through the `ablation` params only. Jobs and their runs: multirun/noise_cell/, MLflow.
   ablation_noise_cell:
     cmd: >-
-      python -m motionrnn.experiment -m +sweep=noise_cell trainer=${ablation.trainer} evaluation.classical=false
+      python -m motionrnn.pipeline.experiment -m +sweep=noise_cell trainer=${ablation.trainer} evaluation.classical=false
       hydra/launcher=parallel hydra.launcher.n_jobs=${ablation.n_jobs} hydra.sweep.dir=multirun/noise_cell
-      && python -m motionrnn.stages.ablation --sweep noise_cell
+      && python -m motionrnn.pipeline.stages.ablation --sweep noise_cell
     deps:
       - src/motionrnn/__init__.py
       - src/motionrnn/baselines/__init__.py
       - src/motionrnn/baselines/filters.py
       - src/motionrnn/baselines/kalman.py
-      - src/motionrnn/codedeps.py
-      - src/motionrnn/config.py
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/dataset_config.py
       - src/motionrnn/data/noise.py
       - src/motionrnn/data/noise_config.py
       - src/motionrnn/data/noisy_splits.py
@@ -448,28 +352,32 @@ stages:
       - src/motionrnn/data/windows.py
       - src/motionrnn/errors.py
       - src/motionrnn/evaluation/__init__.py
-      - src/motionrnn/evaluation/ablation.py
-      - src/motionrnn/evaluation/evaluate_prediction.py
       - src/motionrnn/evaluation/h36m_protocol.py
       - src/motionrnn/evaluation/metrics.py
       - src/motionrnn/evaluation/prediction.py
       - src/motionrnn/evaluation/prediction_report.py
       - src/motionrnn/evaluation/smoothing.py
-      - src/motionrnn/evaluation/smoothing_report.py
       - src/motionrnn/evaluation/statistics.py
-      - src/motionrnn/experiment.py
       - src/motionrnn/geometry
       - src/motionrnn/inference.py
       - src/motionrnn/io
       - src/motionrnn/models
       - src/motionrnn/motion.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/ablation.py
+      - src/motionrnn/pipeline/codedeps.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/evaluate_prediction.py
+      - src/motionrnn/pipeline/evaluate_smoothing.py
+      - src/motionrnn/pipeline/experiment.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/ablation.py
+      - src/motionrnn/pipeline/sweeps.py
+      - src/motionrnn/pipeline/tracking.py
+      - src/motionrnn/pipeline/training.py
       - src/motionrnn/render.py
-      - src/motionrnn/settings.py
-      - src/motionrnn/stages/__init__.py
-      - src/motionrnn/stages/ablation.py
-      - src/motionrnn/sweeps.py
-      - src/motionrnn/tracking.py
-      - src/motionrnn/training.py
+      - src/motionrnn/sections.py
       - conf
       - data/resampled
       - data/splits

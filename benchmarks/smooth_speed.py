@@ -29,13 +29,13 @@ for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import numpy as np
 import torch
 
-from motionrnn.config import compose
+from motionrnn.pipeline.config import compose
 from motionrnn.geometry.quaternion import from_expmap
 from motionrnn.inference import Trained, model_frames, smooth_motions
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.models.streaming import StreamingSmoother
 from motionrnn.motion import Motion, Skeleton
-from motionrnn.settings import as_dict, parse
+from motionrnn.pipeline.settings import as_dict, parse
 
 JOINTS, INPUT_FPS, MODEL_FPS = 23, 60.0, 25.0
 PROFILES = ("cpu", "paper")

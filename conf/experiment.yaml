@@ -1,4 +1,4 @@
-# The Hydra app `python -m motionrnn.experiment`: the pipeline's configuration (config.yaml, the
+# The Hydra app `python -m motionrnn.pipeline.experiment`: the pipeline's configuration (config.yaml, the
 # one DVC composes into params.yaml) plus what one experiment job needs. `-m` sweeps; ready-made
 # sweeps are selected with one override: `+sweep=noise_levels`, `+sweep=cell`, `+sweep=noise_cell`, `+sweep=smoother_design`, `+sweep=predictor_design`.
 defaults:
@@ -17,6 +17,6 @@ hydra:
     dir: multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S.%f}-${pid:}
   callbacks:
     mlflow_parent_run:           # one MLflow parent run per sweep, recording its overrides
-      _target_: motionrnn.sweeps.ParentRunCallback
+      _target_: motionrnn.pipeline.sweeps.ParentRunCallback
   job:
     chdir: false                 # paths stay relative to where the sweep was started

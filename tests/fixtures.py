@@ -38,12 +38,31 @@ def write_bvh_tree(root: Path, motion: Motion, lengths: dict[str, int], fps: flo
 
 def h36m_config(root: Path, subjects=("S1", "S5"), actions=("walking",)) -> dict:
     return {"name": "h36m", "format": "h36m_expmap", "root": str(root), "subjects": list(subjects),
-            "actions": list(actions), "subsequences": [1, 2], "joints": "all", "on_bad_file": "fail"}
+            "actions": list(actions), "subsequences": [1, 2], "joints": "all", "on_bad_file": "fail",
+            "split": {"by": "subject", "validation": ["S1"], "test": ["S5"]}, "unit_mm": 1.0}
 
 
 def bvh_config(root: Path, joints="all", name="toy") -> dict:
     return {"name": name, "format": "bvh", "root": str(root), "pattern": "*.bvh", "joints": joints,
-            "on_bad_file": "fail"}
+            "on_bad_file": "fail", "split": {"by": "fraction", "train": 0.8, "validation": 0.1, "test": 0.1},
+            "unit_mm": 1.0}
+
+
+def ingest(cfg: dict):
+    """ingest_dataset of a dataset config written as a mapping (as in conf/dataset/), parsed first."""
+    from motionrnn.data.dataset_config import DatasetConfig
+    from motionrnn.data.ingest import ingest_dataset
+
+    return ingest_dataset(DatasetConfig.from_dict(cfg, str(cfg.get("name", "dataset"))))
+
+
+def split(motions, cfg: dict, seed: int, **kwargs) -> dict:
+    """split_motions of a split config written as a mapping, parsed first."""
+    from motionrnn.data.dataset_config import Split
+    from motionrnn.data.splits import split_motions
+    from motionrnn.sections import parse_section
+
+    return split_motions(motions, parse_section(Split, cfg, kwargs.get("key", "dataset.split")), seed, **kwargs)
 
 
 def prepare_pipeline(root: Path, rng, chain_motion: Motion, overrides: list[str] = (), composed_dataset: bool = False) -> dict:
@@ -56,8 +75,8 @@ def prepare_pipeline(root: Path, rng, chain_motion: Motion, overrides: list[str]
 
     import yaml
 
-    from motionrnn.config import compose
-    from motionrnn.stages import ingest, resample, synthesize_noise
+    from motionrnn.pipeline.config import compose
+    from motionrnn.pipeline.stages import ingest, resample, synthesize_noise
     from tests.conftest import ROOT
 
     write_h36m_tree(root / "raw" / "h36m", rng, {f"{s}/walking_{k}": 400 for s in ("S1", "S5", "S11") for k in (1, 2)},

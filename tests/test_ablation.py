@@ -4,9 +4,9 @@ sweep's variants as composed configurations."""
 import pytest
 import yaml
 
-from motionrnn.config import compose
-from motionrnn.evaluation.ablation import Job, markdown_report, parse_overrides, plot_ablation, swept_keys, sweep_order
-from motionrnn.settings import as_dict, parse
+from motionrnn.pipeline.config import compose
+from motionrnn.pipeline.ablation import Job, markdown_report, parse_overrides, plot_ablation, swept_keys, sweep_order
+from motionrnn.pipeline.settings import as_dict, parse
 from tests.conftest import ROOT
 
 CONF = ROOT / "conf"
@@ -153,7 +153,7 @@ def test_predictor_design_rows_each_change_one_key_of_the_default():
 
 
 def test_prediction_cells_are_mean_and_spread_over_jobs():
-    from motionrnn.evaluation.ablation import prediction_cells
+    from motionrnn.pipeline.ablation import prediction_cells
 
     def job(walking, other):
         metrics = {f"test_euler/lstm/walking/{ms}": walking * k for k, ms in enumerate(("80", "160", "320", "400"), 1)}

@@ -15,7 +15,6 @@ import pytest
 import torch
 
 from motionrnn.cli import main
-from motionrnn.data.ingest import ingest_dataset
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.io.bvh import write_bvh
 from motionrnn.io.files import write_text
@@ -23,7 +22,7 @@ from motionrnn.io.store import load_store, save_store
 from motionrnn.io.views import load_noisy_set
 from motionrnn.models.tasks import PredictorTask
 from tests.conftest import ROOT
-from tests.fixtures import h36m_config, write_h36m_tree
+from tests.fixtures import h36m_config, ingest, write_h36m_tree
 from tests.test_inference import MODEL, MODEL_JOINTS, OPTIM, noisy, recording, save, smoother_checkpoint
 
 
@@ -175,8 +174,8 @@ def test_ingest_skips_a_corrupt_gzip_and_lists_it(tmp_path, rng):
     corrupt_deflate(bad)
     cfg = h36m_config(tmp_path, subjects=("S1",))
     with pytest.raises(DataFormatError, match="walking_2.txt.gz"):
-        ingest_dataset(cfg)
-    result = ingest_dataset(dict(cfg, on_bad_file="skip"))
+        ingest(cfg)
+    result = ingest(dict(cfg, on_bad_file="skip"))
     assert [m.name for m in result.motions] == ["S1/walking_1"]
     assert list(result.skipped_files) == [str(bad)]
 
@@ -231,7 +230,7 @@ def test_damaged_checkpoint_is_one_line(files, tmp_path, capsys, content, comman
 
 def test_unknown_config_group_option_names_the_group_and_its_choices(tmp_path):
     out = tmp_path / "params.yaml"
-    done = subprocess.run([sys.executable, "-m", "motionrnn.config", "noise=nope", "-o", str(out)],
+    done = subprocess.run([sys.executable, "-m", "motionrnn.pipeline.config", "noise=nope", "-o", str(out)],
                           cwd=ROOT, capture_output=True, text=True)
     assert done.returncode == 2, done.stderr
     assert "Traceback" not in done.stderr and len(done.stderr.strip().splitlines()) == 1, done.stderr

@@ -11,14 +11,13 @@ import numpy as np
 import pytest
 
 from motionrnn.cli import main
-from motionrnn.data.ingest import ingest_dataset
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.io.bvh import read_bvh, write_bvh
 from motionrnn.io.files import read_text
 from motionrnn.io.store import load_store, read_npz, save_store, write_npz
 from motionrnn.io.views import NoisySet, NoisyView, load_noisy_set, save_noisy_set
 from motionrnn.motion import Motion, Skeleton
-from tests.fixtures import bvh_config
+from tests.fixtures import bvh_config, ingest
 from tests.test_bad_inputs import files, no_work, refused, snapshot  # noqa: F401 (fixtures)
 from tests.test_inference import recording
 
@@ -260,7 +259,7 @@ def test_a_folder_on_two_skeletons_names_the_two_files_and_their_joints(tmp_path
     other = Skeleton([f"other_{n}" for n in take.skeleton.names], take.skeleton.parents, take.skeleton.offsets)
     write_bvh(Motion("b", other, take.rotations, take.root_positions, take.fps), tmp_path / "b.bvh")
     with pytest.raises(UserError) as info:
-        ingest_dataset(dict(bvh_config(tmp_path, joints=joints, name="bvh_dir"), on_bad_file="skip"))
+        ingest(dict(bvh_config(tmp_path, joints=joints, name="bvh_dir"), on_bad_file="skip"))
     message = str(info.value)
     assert f"{tmp_path / 'a.bvh'} and {tmp_path / 'b.bvh'} have different skeletons" in message, message
     assert "joints only in a: ['root'," in message and "joints only in b: ['other_root'," in message, message

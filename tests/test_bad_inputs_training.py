@@ -15,9 +15,9 @@ import pytest
 import torch
 import yaml
 
-from motionrnn.config import compose
+from motionrnn.pipeline.config import compose
 from motionrnn.errors import ConfigError
-from motionrnn.settings import parse
+from motionrnn.pipeline.settings import parse
 from tests.conftest import ROOT
 
 CONF = ROOT / "conf"
@@ -28,7 +28,7 @@ def smoke(*overrides):
 
 
 def experiment(cwd, *args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "motionrnn.experiment", *args], cwd=cwd, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "motionrnn.pipeline.experiment", *args], cwd=cwd, capture_output=True,
                           text=True, timeout=timeout, env={"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin",
                                                            "OMP_NUM_THREADS": "1"})
 
@@ -39,7 +39,7 @@ def experiment(cwd, *args, timeout=300):
                                            ("seed=abc", "seed"), ("trainer.max_steps=1.5", "trainer.max_steps")])
 def test_the_train_stage_rejects_a_nonsense_value_by_its_key_before_any_work(tmp_path, monkeypatch, capsys,
                                                                                override, key):
-    from motionrnn.stages import train
+    from motionrnn.pipeline.stages import train
 
     params = compose([override], conf_dir=CONF)
     params["paths"] = {k: str(tmp_path / v) for k, v in params["paths"].items()}
@@ -107,7 +107,7 @@ def test_smoke_trains_with_its_own_batch_size():
 
 def test_two_single_runs_started_at_once_get_their_own_job_folders(tmp_path):
     # task=nope stops each run with a config error right after Hydra made its job folder.
-    args = [sys.executable, "-m", "motionrnn.experiment", "task=nope", f"mlflow.tracking_uri=sqlite:///{tmp_path / 'm.db'}"]
+    args = [sys.executable, "-m", "motionrnn.pipeline.experiment", "task=nope", f"mlflow.tracking_uri=sqlite:///{tmp_path / 'm.db'}"]
     env = {"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1"}
     runs = [subprocess.Popen(args, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE) for _ in range(2)]
     for run in runs:
@@ -123,7 +123,7 @@ def test_a_sweep_where_every_job_fails_exits_non_zero_and_its_parent_run_failed(
     done = experiment(tmp_path, "-m", "experiment.name=allbad", "optim.lr=-1,abc", f"mlflow.tracking_uri={uri}",
                       f"mlflow.artifact_location={tmp_path / 'art'}", f"hydra.sweep.dir={tmp_path / 'multirun'}")
     assert done.returncode != 0 and "no job finished" in done.stderr
-    from motionrnn.tracking import sweep_runs
+    from motionrnn.pipeline.tracking import sweep_runs
 
     parent, jobs = sweep_runs(mlflow.MlflowClient(tracking_uri=uri), "ablation", "allbad")
     assert parent.info.status == "FAILED" and parent.data.tags["jobs_failed"] == "2"
@@ -138,7 +138,7 @@ def _checkpoint(path, step):
 
 
 def test_a_corrupt_last_checkpoint_falls_back_to_best_then_to_a_fresh_start(tmp_path, caplog):
-    from motionrnn.training import _resume_checkpoint
+    from motionrnn.pipeline.training import _resume_checkpoint
 
     out = tmp_path / "models"
     out.mkdir()
@@ -154,11 +154,13 @@ def test_a_corrupt_last_checkpoint_falls_back_to_best_then_to_a_fresh_start(tmp_
 
 
 def test_runs_left_running_by_a_killed_process_are_closed_as_killed(tmp_path):
-    from motionrnn.tracking import close_stale_runs, experiment_id, open_client, process_tags
+    from motionrnn.pipeline.settings import MLflow
+    from motionrnn.pipeline.tracking import close_stale_runs, experiment_id, open_client, process_tags
 
     uri = f"sqlite:///{tmp_path / 'm.db'}"
     client = open_client(uri)
-    exp = experiment_id(client, "predictor", {"tracking_uri": uri, "artifact_location": str(tmp_path / "a")})
+    exp = experiment_id(client, "predictor", MLflow(tracking_uri=uri, artifact_location=str(tmp_path / "a"),
+                                                    sweep_experiment="ablation"))
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     killed = client.create_run(exp, tags={**process_tags(), "pid": str(dead.pid)}).info.run_id
@@ -175,14 +177,14 @@ def test_runs_left_running_by_a_killed_process_are_closed_as_killed(tmp_path):
 def test_a_resumed_run_counts_only_its_own_steps_names_its_run_and_logs_progress(smoke_pipeline, caplog):
     import logging
 
-    from motionrnn.training import train
+    from motionrnn.pipeline.training import train
 
     root, cfg = smoke_pipeline
     cfg = json.loads(json.dumps(cfg))
     cfg["trainer"]["progress_every_s"] = 0  # a progress line at every step
     settings = parse(cfg)
     out = root / "models" / "counted"
-    with caplog.at_level(logging.INFO, logger="motionrnn.training"):
+    with caplog.at_level(logging.INFO, logger="motionrnn.pipeline.training"):
         first = train(settings, "predictor", out)
     assert first["attempt_steps"] == first["steps"] == 6 and first["frames_per_s"] > 0
     lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("step ")]
@@ -248,4 +250,3 @@ def test_the_noise_levels_sweep_scales_the_configured_noise():
     assert noise.imprecision_mean == pytest.approx(0.02) and noise.p == pytest.approx(2 * base.p)
     assert noise.bias_std == pytest.approx(2 * base.bias_std)
     assert noise.burst_mean_length == base.burst_mean_length == 5.0  # webcam's, unscaled
-    assert np.isclose(parse(cfg).raw["noise"]["p"], noise.p)  # what evaluation reads, too

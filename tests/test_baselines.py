@@ -2,7 +2,7 @@ import numpy as np
 import torch
 
 from motionrnn.baselines import filters
-from motionrnn.evaluation.smoothing import geodesic_deg, position_errors
+from motionrnn.evaluation.metrics import geodesic_deg, position_errors
 from motionrnn.geometry import torch_quaternion as TQ
 from motionrnn.geometry.quaternion import from_axis_angle, qnormalize, sign_aligned_mean, slerp
 from motionrnn.motion import Skeleton

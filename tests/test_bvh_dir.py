@@ -13,8 +13,8 @@ from motionrnn.inference import synthetic_recording
 from motionrnn.io.bvh import read_bvh, write_bvh
 from motionrnn.io.store import load_store
 from motionrnn.motion import Motion, Skeleton
-from motionrnn.settings import parse
-from motionrnn.training import train
+from motionrnn.pipeline.settings import parse
+from motionrnn.pipeline.training import train
 from tests.fixtures import prepare_pipeline
 
 MOVING = ["root", "spine", "head", "arm", "hand"]
@@ -33,7 +33,7 @@ def studio_motion(rng) -> Motion:
 
 @pytest.mark.slow
 def test_bvh_dir_with_auto_joints_runs_the_smoothing_pipeline_end_to_end(tmp_path, capsys):
-    from motionrnn.stages import evaluate_smoother
+    from motionrnn.pipeline.stages import evaluate_smoother
 
     rng = np.random.default_rng(0)
     folder = tmp_path / "raw" / "toy"

@@ -4,7 +4,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from motionrnn.config import compose, dataset_configs, with_overrides
+from motionrnn.pipeline.config import compose, with_overrides
+from motionrnn.pipeline.settings import parse
 from motionrnn.errors import ConfigError
 from tests.conftest import ROOT
 
@@ -25,7 +26,7 @@ def test_overrides_compose_like_dvc_exp_run():
     assert cfg["dataset"]["name"] == "cmu_bvh" and cfg["resample"]["fps"] == 30
     assert cfg["dataset"]["root"] == "data/raw/cmu/bvh"  # interpolations are resolved
     # cmu_bvh is now both the smoother's dataset and an extra: it is ingested once.
-    assert [d["name"] for d in dataset_configs(cfg)] == ["h36m", "cmu_bvh", "cmu_asfamc"]
+    assert [d.name for d in parse(cfg).datasets()] == ["h36m", "cmu_bvh", "cmu_asfamc"]
 
 
 def test_with_overrides_changes_existing_keys_only():
@@ -40,8 +41,6 @@ def test_with_overrides_changes_existing_keys_only():
 
 @pytest.mark.parametrize("profile, offline, online", [("cpu", 256, 128), ("paper", 1000, 1000), ("smoke", 16, 16)])
 def test_each_profile_sizes_the_causal_smoother_for_its_use(profile, offline, online):
-    from motionrnn.settings import parse
-
     settings = parse(compose([f"trainer={profile}"], conf_dir=ROOT / "conf"))
     sizes = [settings.smoother_for(task).hidden_size or settings.model.hidden_size
              for task in ("smoother", "smoother_online")]
@@ -57,7 +56,7 @@ def test_each_profile_sizes_the_causal_smoother_for_its_use(profile, offline, on
     ("smoother.training_mix=[{weight: 0}]", "smoother.training_mix[0].weight"),
 ])
 def test_composing_refuses_a_bad_value_before_writing_params(tmp_path, override, key):
-    from motionrnn.config import dump_params
+    from motionrnn.pipeline.config import dump_params
 
     out = tmp_path / "params.yaml"
     with pytest.raises(ConfigError, match=re.escape(f"'{key}'")):
@@ -70,7 +69,7 @@ def test_composing_refuses_a_bad_value_before_writing_params(tmp_path, override,
     ("# only a comment\n", "got empty"),
 ])
 def test_a_damaged_params_file_is_one_clear_error(tmp_path, text, message):
-    from motionrnn.config import load_params
+    from motionrnn.pipeline.config import load_params
 
     path = tmp_path / "params.yaml"
     path.write_text(text)

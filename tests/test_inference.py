@@ -51,7 +51,8 @@ def save(task: pl.LightningModule, path):
 def smoother_checkpoint(path, joint_names=MODEL_JOINTS, fps=25.0):
     torch.manual_seed(0)
     smoother = {"window": 60, "fusion": "mean", "features": False, "loss": "l1", "bidirectional": False,
-                "use_masks": False}
+                "use_masks": False, "taps": [0, -1], "base": "none", "base_params": None, "position_weight": 0.0,
+                "acceleration_weight": 0.0}
     return save(SmootherTask(len(joint_names or MODEL_JOINTS), MODEL, smoother, OPTIM, joint_names, fps), path)
 
 

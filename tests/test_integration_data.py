@@ -3,13 +3,14 @@
 import numpy as np
 import pytest
 
-from motionrnn.config import compose
-from motionrnn.data.ingest import ingest_dataset
+from motionrnn.pipeline.config import compose
 from motionrnn.data.resample import resample
 from motionrnn.io.asfamc import read_amc, read_asf
 from motionrnn.io.bvh import read_bvh
 from motionrnn.io.h36m import read_h36m_expmap
 from tests.conftest import RAW, ROOT, requires_data
+from tests.fixtures import ingest
+from tests.fixtures import split as split_motions
 
 pytestmark = pytest.mark.integration
 
@@ -54,7 +55,7 @@ def test_asf_amc_legs_match_the_bvh_conversion_of_the_same_trial():
 @requires_data("h36m")
 def test_h36m_test_subject_ingests_with_its_missing_files_listed():
     cfg = dict(config("h36m"), subjects=["S5"])
-    result = ingest_dataset(cfg)
+    result = ingest(cfg)
     assert len(result.motions) == 24
     assert result.missing_files == ["S5/directions_1", "S5/discussion_1", "S5/discussion_2",
                                     "S5/sittingdown_1", "S5/waiting_1", "S5/waiting_2"]
@@ -67,7 +68,7 @@ def test_h36m_test_subject_ingests_with_its_missing_files_listed():
 
 @requires_data("cmu", "iclone")
 def test_iclone_body_joints_fold_exactly_and_one_motion_is_too_short():
-    result = ingest_dataset(config("cmu_iclone"))
+    result = ingest(config("cmu_iclone"))
     assert len(result.motions) == 49
     assert {m.skeleton.num_joints for m in result.motions} == {23}
     # Dropped bones (pelvis, scene root) are static: folding keeps kept joints in place.
@@ -83,7 +84,7 @@ def test_iclone_body_joints_fold_exactly_and_one_motion_is_too_short():
 
 @requires_data("cmu", "asfamc")
 def test_cmu_asfamc_ingests_both_subjects():
-    result = ingest_dataset(config("cmu_asfamc"))
+    result = ingest(config("cmu_asfamc"))
     assert sorted(m.subject for m in result.motions) == ["1", "11"]
     assert all(m.fps == 120 for m in result.motions)
     assert result.motions[0].action.startswith("playground")
@@ -93,11 +94,10 @@ def test_cmu_asfamc_ingests_both_subjects():
 def test_paper_noise_on_the_iclone_training_split_has_the_paper_statistics():
     from motionrnn.data.noise_config import NoiseConfig
     from motionrnn.data.noise import synthesize_set
-    from motionrnn.data.splits import split_motions
     from motionrnn.evaluation.noise import noise_statistics
 
     cfg = config("cmu_iclone")
-    motions = [resample(m, 25) for m in ingest_dataset(cfg).motions]
+    motions = [resample(m, 25) for m in ingest(cfg).motions]
     motions = [m for m in motions if m.num_frames >= 60]
     train = set(split_motions(motions, cfg["split"], seed=0)["train"])
     chosen = [m for m in motions if m.name in train]
@@ -118,7 +118,7 @@ def test_zero_velocity_reproduces_the_published_errors():
 
     published = read_reported(ROOT / compose(conf_dir=ROOT / "conf")["paths"]["paper_table3"]).row("Zero-velocity")
     cfg = dict(config("h36m"), subjects=["S5"], actions=["walking", "eating", "smoking", "discussion"])
-    motions = [resample(m, 25) for m in ingest_dataset(cfg).motions]
+    motions = [resample(m, 25) for m in ingest(cfg).motions]
     results, missing = evaluate(motions, {"zero_velocity": zero_velocity}, cfg["actions"])
     assert missing == ["discussion"]
     compared = [(a, ms) for a, ms in published.cells if a != "discussion"]

@@ -133,7 +133,7 @@ def test_bad_noise_config_names_the_key(key, value, message):
 
 
 def test_paper_config_file_matches_the_paper():
-    from motionrnn.config import compose
+    from motionrnn.pipeline.config import compose
     from tests.conftest import ROOT
 
     cfg = NoiseConfig.from_dict(compose(conf_dir=ROOT / "conf")["noise"])

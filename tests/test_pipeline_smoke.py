@@ -35,7 +35,7 @@ def test_smoke_profile_dvc_repro_of_the_whole_pipeline(tmp_path):
         return done.stdout
 
     run("git", "init", "-q")
-    run(sys.executable, "-m", "motionrnn.config", "trainer=smoke", "ablation.trainer=smoke")
+    run(sys.executable, "-m", "motionrnn.pipeline.config", "trainer=smoke", "ablation.trainer=smoke")
     run("dvc", "repro", "--force")
     assert "up to date" in run("dvc", "status")  # a second run would do nothing
     summary = json.loads((copy / "reports/data/summary.json").read_text())

@@ -8,8 +8,8 @@ import sys
 import pytest
 
 from motionrnn.errors import ConfigError
-from motionrnn.settings import parse
-from motionrnn.training import train
+from motionrnn.pipeline.settings import parse
+from motionrnn.pipeline.training import train
 from tests.conftest import ROOT
 
 COMMITTED_TABLE = ROOT / "conf" / "reported" / "table3.csv"
@@ -33,7 +33,7 @@ def trained(smoke_pipeline):
 def run_stage(root, cfg, monkeypatch):
     import yaml
 
-    from motionrnn.stages import evaluate_predictor
+    from motionrnn.pipeline.stages import evaluate_predictor
 
     (root / "params.yaml").write_text(yaml.safe_dump(cfg))
     monkeypatch.chdir(root)
@@ -75,7 +75,7 @@ def test_only_the_configured_predictors_are_rows(trained, monkeypatch):
     ("paths.paper_table3", "missing.csv", "missing.csv: no such file"),
 ])
 def test_a_bad_evaluation_setting_names_its_key(trained, key, value, message):
-    from motionrnn.evaluation.evaluate_prediction import evaluate_predictor
+    from motionrnn.pipeline.evaluate_prediction import evaluate_predictor
 
     root, cfg = trained
     cfg = json.loads(json.dumps(cfg))
@@ -83,20 +83,20 @@ def test_a_bad_evaluation_setting_names_its_key(trained, key, value, message):
     cfg[section][name] = value
     cfg["paths"]["reports"] = str(root / "reports_bad")
     with pytest.raises(ConfigError, match=message) as info:
-        evaluate_predictor(cfg)
+        evaluate_predictor(parse(cfg))
     assert info.value.key == key
     assert not (root / "reports_bad").exists()  # nothing half-written
 
 
 def test_the_stage_module_imports_none_of_the_smoother_stack():
-    code = ("import sys, motionrnn.stages.evaluate_predictor; "
+    code = ("import sys, motionrnn.pipeline.stages.evaluate_predictor; "
             "print('\\n'.join(m for m in sys.modules if m.startswith('motionrnn')))")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
                           env={"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1"})
     loaded = done.stdout.split()
-    assert "motionrnn.evaluation.evaluate_prediction" in loaded
+    assert "motionrnn.pipeline.evaluate_prediction" in loaded
     smoother_stack = ("motionrnn.inference", "motionrnn.baselines", "motionrnn.data.noise", "motionrnn.io.views",
-                      "motionrnn.evaluation.smoothing", "motionrnn.evaluation.noise", "motionrnn.evaluation.smoothing_report",
+                      "motionrnn.evaluation.smoothing", "motionrnn.evaluation.noise", "motionrnn.pipeline.evaluate_smoothing",
                       "motionrnn.render")
     assert [m for m in loaded if m in smoother_stack or m.startswith(tuple(f"{s}." for s in smoother_stack))] == []
 

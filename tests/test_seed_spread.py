@@ -2,7 +2,7 @@
 
 import json
 
-from motionrnn.evaluation.seed_spread import best_classical_rows, spread_table
+from motionrnn.pipeline.seed_spread import best_classical_rows, spread_table
 from motionrnn.evaluation.smoothing import CLASSICAL, METRICS
 
 

@@ -1,8 +1,8 @@
 import pytest
 
-from motionrnn.data.splits import split_motions
 from motionrnn.errors import ConfigError
 from motionrnn.motion import Motion
+from tests.fixtures import split as split_motions
 
 
 def motions(chain_motion, n, subjects=None):

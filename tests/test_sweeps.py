@@ -8,7 +8,7 @@ import mlflow
 import pytest
 import yaml
 
-from motionrnn.tracking import PARENT_TAG, open_client, sweep_runs
+from motionrnn.pipeline.tracking import PARENT_TAG, open_client, sweep_runs
 from tests.conftest import ROOT
 
 
@@ -21,7 +21,7 @@ def fixture_overrides(root, cfg, tracking_uri=None):
 
 
 def experiment(root, *args, timeout=600):
-    return subprocess.run([sys.executable, "-m", "motionrnn.experiment", *args], cwd=root, capture_output=True,
+    return subprocess.run([sys.executable, "-m", "motionrnn.pipeline.experiment", *args], cwd=root, capture_output=True,
                           text=True, timeout=timeout, env={"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin",
                                                            "OMP_NUM_THREADS": "1"})
 
@@ -81,7 +81,7 @@ def test_a_failing_job_is_recorded_as_failed_and_the_sweep_goes_on_then_the_repo
     params = dict(cfg, paths=dict(cfg["paths"], reports=str(root / "reports")),
                   mlflow=dict(cfg["mlflow"], sweep_experiment="ablation"))
     (root / "params.yaml").write_text(yaml.safe_dump(params))
-    report = subprocess.run([sys.executable, "-m", "motionrnn.stages.ablation", "--sweep", "seeds"], cwd=root,
+    report = subprocess.run([sys.executable, "-m", "motionrnn.pipeline.stages.ablation", "--sweep", "seeds"], cwd=root,
                             capture_output=True, text=True)
     assert report.returncode == 0, report.stderr
     text = (root / "reports" / "ablation" / "seeds.md").read_text()
@@ -89,7 +89,7 @@ def test_a_failing_job_is_recorded_as_failed_and_the_sweep_goes_on_then_the_repo
     assert "| 2 |" in row and "±" in row  # two seeds pooled into one configuration
     assert "## Jobs that did not finish (2)" in text and parent.info.run_id in text
     assert (root / "reports" / "ablation" / "seeds.png").read_bytes()[:4] == b"\x89PNG"
-    missing = subprocess.run([sys.executable, "-m", "motionrnn.stages.ablation", "--sweep", "nope"], cwd=root,
+    missing = subprocess.run([sys.executable, "-m", "motionrnn.pipeline.stages.ablation", "--sweep", "nope"], cwd=root,
                              capture_output=True, text=True)
     assert missing.returncode == 2 and "no sweep 'nope'" in missing.stderr and "Traceback" not in missing.stderr
 
@@ -121,7 +121,7 @@ def test_parallel_processes_creating_a_new_sqlite_store_do_not_collide(tmp_path)
 
 
 def test_smoother_headline_metrics_cover_both_noise_forms_and_the_dead_view_ratios():
-    from motionrnn.sweeps import headline_metrics
+    from motionrnn.pipeline.sweeps import headline_metrics
 
     metrics = {}
     for form, scale in (("test", 1.0), ("test_realistic", 2.0)):
@@ -154,7 +154,7 @@ def test_the_smoother_design_sweep_reports_its_variants_in_the_sweeps_order(smok
     params = dict(cfg, paths=dict(cfg["paths"], reports=str(root / "reports")),
                   mlflow=dict(cfg["mlflow"], tracking_uri=uri, sweep_experiment="ablation"))
     (root / "params.yaml").write_text(yaml.safe_dump(params))
-    report = subprocess.run([sys.executable, "-m", "motionrnn.stages.ablation", "--sweep", "smoother_design"],
+    report = subprocess.run([sys.executable, "-m", "motionrnn.pipeline.stages.ablation", "--sweep", "smoother_design"],
                             cwd=root, capture_output=True, text=True)
     assert report.returncode == 0, report.stderr
     lines = (root / "reports" / "ablation" / "smoother_design.md").read_text().splitlines()
@@ -166,11 +166,12 @@ def test_the_smoother_design_sweep_reports_its_variants_in_the_sweeps_order(smok
 
 
 def test_a_job_keeps_its_files_in_its_folder_and_evaluates_the_predictor_it_trains(tmp_path):
-    from motionrnn.config import compose
-    from motionrnn.sweeps import job_config
+    from motionrnn.pipeline.config import compose
+    from motionrnn.pipeline.settings import parse
+    from motionrnn.pipeline.sweeps import job_settings
 
-    cfg = compose(["evaluation.predictors=[predictor,predictor_gru]"], conf_dir=ROOT / "conf")
-    job = job_config(cfg, tmp_path / "3")
-    assert job["paths"]["models"] == str(tmp_path / "3" / "models") and job["paths"]["resampled"] == cfg["paths"]["resampled"]
-    assert job["evaluation"]["predictors"] == ["predictor"]
-    assert cfg["evaluation"]["predictors"] == ["predictor", "predictor_gru"]  # the input is left as it was
+    settings = parse(compose(["evaluation.predictors=[predictor,predictor_gru]"], conf_dir=ROOT / "conf"))
+    job = job_settings(settings, tmp_path / "3")
+    assert job.paths.models == str(tmp_path / "3" / "models") and job.paths.resampled == settings.paths.resampled
+    assert job.evaluation.predictors == ["predictor"]
+    assert settings.evaluation.predictors == ["predictor", "predictor_gru"]  # the input is left as it was

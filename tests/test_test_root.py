@@ -5,10 +5,10 @@ import json
 import pytest
 import yaml
 
-from motionrnn.data.ingest import ingest_dataset
-from motionrnn.data.splits import split_motions
 from motionrnn.errors import ConfigError, UserError
-from tests.fixtures import bvh_config, write_bvh_tree
+from tests.fixtures import bvh_config, ingest, write_bvh_tree
+from tests.fixtures import split as split_motions
+from tests.test_stages import params as stage_params
 
 FRACTIONS = {"by": "fraction", "train": 0.6, "validation": 0.2, "test": 0.2}
 
@@ -17,7 +17,7 @@ def test_test_root_motions_are_the_test_split_and_the_rest_splits_by_renormalise
     write_bvh_tree(tmp_path / "takes", chain_motion, {f"t{i}": 80 for i in range(8)}, fps=30)
     write_bvh_tree(tmp_path / "held", chain_motion, {"h0": 80, "h1": 90}, fps=30)
     cfg = dict(bvh_config(tmp_path / "takes", joints="auto"), test_root=str(tmp_path / "held"))
-    result = ingest_dataset(cfg)
+    result = ingest(cfg)
     assert result.test_motions == ["h0", "h1"] and len(result.motions) == 10
     assert result.info()["test_root"] == str(tmp_path / "held")
     assert len({m.skeleton.num_joints for m in result.motions}) == 1  # auto joints over both folders
@@ -41,11 +41,11 @@ def test_test_root_names_must_not_repeat_root_names_and_must_exist(tmp_path, cha
     write_bvh_tree(tmp_path / "takes", chain_motion, {"a": 80, "b": 80, "c": 80}, fps=30)
     write_bvh_tree(tmp_path / "held", chain_motion, {"b": 80}, fps=30)
     with pytest.raises(UserError, match="are both motion 'b'"):
-        ingest_dataset(dict(bvh_config(tmp_path / "takes"), test_root=str(tmp_path / "held")))
+        ingest(dict(bvh_config(tmp_path / "takes"), test_root=str(tmp_path / "held")))
     with pytest.raises(UserError, match="'test_root'"):
-        ingest_dataset(dict(bvh_config(tmp_path / "takes"), test_root=str(tmp_path / "nowhere")))
+        ingest(dict(bvh_config(tmp_path / "takes"), test_root=str(tmp_path / "nowhere")))
     with pytest.raises(ConfigError, match="'toy.root': must be set"):
-        ingest_dataset(dict(bvh_config(tmp_path / "takes"), root="???"))
+        ingest(dict(bvh_config(tmp_path / "takes"), root="???"))
 
 
 def test_summary_lists_the_tested_motions(tmp_path, chain_motion):
@@ -55,13 +55,11 @@ def test_summary_lists_the_tested_motions(tmp_path, chain_motion):
     write_bvh_tree(tmp_path / "takes", chain_motion, {f"t{i}": 300 for i in range(4)}, fps=60)
     write_bvh_tree(tmp_path / "held", chain_motion, {"h_long": 300, "h_short": 60}, fps=60)
     ds = dict(bvh_config(tmp_path / "takes"), test_root=str(tmp_path / "held"))
-    params = {"prediction_dataset": ds, "dataset": ds, "extra_datasets": None,
-              "paths": {"ingested": "ingested", "resampled": "resampled", "reports": "reports"},
-              "resample": {"fps": 25, "min_frames": 60}}
+    params = dict(stage_params(tmp_path), prediction_dataset=ds, dataset=ds, extra_datasets=None)
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    for module in ("motionrnn.stages.ingest", "motionrnn.stages.resample"):
+    for module in ("motionrnn.pipeline.stages.ingest", "motionrnn.pipeline.stages.resample"):
         done = subprocess.run([sys.executable, "-m", module], cwd=tmp_path, capture_output=True, text=True)
         assert done.returncode == 0, done.stderr
-    summary = json.loads((tmp_path / "reports/data/summary.json").read_text())["toy"]
+    summary = json.loads((tmp_path / params["paths"]["reports"] / "data/summary.json").read_text())["toy"]
     assert summary["test_root"] == str(tmp_path / "held")
     assert summary["test_motions"] == ["h_long"] and summary["dropped_short_names"] == ["h_short"]

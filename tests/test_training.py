@@ -11,8 +11,8 @@ import torch
 
 from motionrnn.errors import UserError
 from motionrnn.models.smoother_task import SmootherTask
-from motionrnn.settings import parse
-from motionrnn.training import train
+from motionrnn.pipeline.settings import parse
+from motionrnn.pipeline.training import train
 
 pytestmark = pytest.mark.slow  # every test here trains or starts a server
 
@@ -56,7 +56,7 @@ def test_smoother_trains_on_fresh_noise_with_the_configured_design(smoke_pipelin
 
 
 def test_the_causal_smoother_takes_its_own_hidden_size(smoke_pipeline):
-    from motionrnn.training import build
+    from motionrnn.pipeline.training import build
 
     root, cfg = smoke_pipeline
     cfg = json.loads(json.dumps(cfg))
@@ -121,7 +121,7 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(smoke_pipeline, mon
     train(parse(changed), "predictor", out)
     assert started_at == [0]
     # Nor does the same configuration after the model code changed.
-    import motionrnn.training as training
+    import motionrnn.pipeline.training as training
 
     train(parse(cfg), "predictor", out)
     started_at.clear()
@@ -151,7 +151,7 @@ def test_ddp_with_two_cpu_processes(smoke_pipeline):
     ddp["paths"]["reports"] = str(root / "reports_ddp")
     (root / "ddp").mkdir()
     (root / "ddp" / "params.yaml").write_text(yaml.safe_dump(ddp))
-    done = subprocess.run([sys.executable, "-m", "motionrnn.stages.train", "predictor"], cwd=root / "ddp",
+    done = subprocess.run([sys.executable, "-m", "motionrnn.pipeline.stages.train", "predictor"], cwd=root / "ddp",
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     report = json.loads((root / "reports_ddp" / "train" / "predictor.json").read_text())
@@ -161,7 +161,7 @@ def test_ddp_with_two_cpu_processes(smoke_pipeline):
 def test_evaluate_smoother_stage_writes_reports_and_logs_to_the_models_run(smoke_pipeline, monkeypatch):
     root, cfg = smoke_pipeline
     from motionrnn.io.views import load_noisy_set
-    from motionrnn.stages import evaluate_smoother
+    from motionrnn.pipeline.stages import evaluate_smoother
 
     train(parse(cfg), "smoother", root / "models" / "smoother", root / "reports" / "train" / "smoother.json")
     monkeypatch.chdir(root)

@@ -1,6 +1,6 @@
 # @package _global_
 # LSTM (the paper's cell) against GRU (QuaterNet's), for both tasks. Run with:
-#   python -m motionrnn.experiment -m +sweep=cell [trainer=smoke] [seed=0,1,2]
+#   python -m motionrnn.pipeline.experiment -m +sweep=cell [trainer=smoke] [seed=0,1,2]
 experiment:
   name: cell
 hydra:

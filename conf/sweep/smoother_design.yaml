@@ -17,8 +17,8 @@
 #   mirror, speed      + left/right mirroring, + speed change
 #   default            + random heading: the `smoother:` section of conf/config.yaml
 # Learned variants only (no classical tuning); the report shows the view mean as reference. Run with:
-#   python -m motionrnn.experiment -m +sweep=smoother_design trainer=sweep hydra/launcher=parallel [seed=0,1,2]
-#   python -m motionrnn.stages.ablation --sweep smoother_design
+#   python -m motionrnn.pipeline.experiment -m +sweep=smoother_design trainer=sweep hydra/launcher=parallel [seed=0,1,2]
+#   python -m motionrnn.pipeline.stages.ablation --sweep smoother_design
 defaults:
   - /smoother_variant: default
   - _self_

@@ -25,7 +25,7 @@ from motionrnn.data.resample import resample, sample_frames
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.geometry.quaternion import qnormalize
 from motionrnn.models.streaming import StreamingSmoother
-from motionrnn.motion import Motion, canonicalize, embed_joints, select_joints
+from motionrnn.motion import Motion, canonicalize, check_same_skeleton, embed_joints, listed, select_joints
 
 log = logging.getLogger(__name__)
 
@@ -93,29 +93,13 @@ def model_frames(motion: Motion, trained: Trained) -> Motion:
     missing = [name for name in trained.joint_names if name not in motion.skeleton.names]
     source = motion.metadata.get("source", motion.name)
     if missing:
-        raise DataFormatError(source, f"lacks joints {_some(missing)} of the {len(trained.joint_names)}-joint skeleton "
+        raise DataFormatError(source, f"lacks joints {listed(missing)} of the {len(trained.joint_names)}-joint skeleton "
                                       f"that {trained.path} was trained on")
     try:
         part = select_joints(motion, trained.joint_names)
     except ValueError as exc:
         raise DataFormatError(source, f"the model's joints do not form one tree in this hierarchy ({exc})") from None
     return resample(canonicalize(part), trained.fps)
-
-
-def _some(names: list[str], shown: int = 8) -> str:
-    return str(names) if len(names) <= shown else f"{names[:shown]} and {len(names) - shown} more"
-
-
-def check_same_skeleton(a: Motion, b: Motion) -> None:
-    """Two recordings of one performance must share their hierarchy; the error names the joints."""
-    if a.skeleton.same_topology(b.skeleton):
-        return
-    only_a = [n for n in a.skeleton.names if n not in b.skeleton.names]
-    only_b = [n for n in b.skeleton.names if n not in a.skeleton.names]
-    where = (f"joints only in {a.name}: {_some(only_a)}; joints only in {b.name}: {_some(only_b)}" if only_a or only_b
-             else "the same joints with other parents or in another order")
-    raise UserError(f"{a.metadata.get('source', a.name)} and {b.metadata.get('source', b.name)} have different "
-                    f"skeletons ({where})")
 
 
 def _tensor(x: np.ndarray) -> torch.Tensor:

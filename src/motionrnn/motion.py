@@ -6,6 +6,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from motionrnn.errors import UserError
+
 from motionrnn.geometry.kinematics import forward_kinematics, global_rotations
 from motionrnn.geometry.quaternion import make_continuous, qconj, qmul, qnormalize, qrotate
 
@@ -243,3 +245,20 @@ def varying_joints(motions: list[Motion], min_degrees: float) -> list[str]:
     shared = set(common).intersection(*(line(n) for n in moving))
     top = next((n for n in line(moving[0]) if n in shared), None)  # None: select_joints will say why
     return [n for n in skeleton.names if n in moving or n == top]
+
+
+def listed(names: list[str], shown: int = 8) -> str:
+    """Names for a message: all of them, or the first ``shown`` and how many more."""
+    return str(names) if len(names) <= shown else f"{names[:shown]} and {len(names) - shown} more"
+
+
+def check_same_skeleton(a: Motion, b: Motion) -> None:
+    """Two recordings of one performance must share their hierarchy; the error names the joints."""
+    if a.skeleton.same_topology(b.skeleton):
+        return
+    only_a = [n for n in a.skeleton.names if n not in b.skeleton.names]
+    only_b = [n for n in b.skeleton.names if n not in a.skeleton.names]
+    where = (f"joints only in {a.name}: {listed(only_a)}; joints only in {b.name}: {listed(only_b)}" if only_a or only_b
+             else "the same joints with other parents or in another order")
+    raise UserError(f"{a.metadata.get('source', a.name)} and {b.metadata.get('source', b.name)} have different "
+                    f"skeletons ({where})")

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from motionrnn.errors import UserError
-from motionrnn.evaluation.metrics import l1_distance
-from motionrnn.evaluation.smoothing import geodesic_deg, position_errors
-from motionrnn.motion import Motion, canonicalize, select_joints
+from motionrnn.evaluation.metrics import geodesic_deg, l1_distance, position_errors
+from motionrnn.motion import Motion, canonicalize, check_same_skeleton, select_joints
 
 
 def score(estimate: Motion, truth: Motion, joints: list[str] | None = None, unit_mm: float = 10.0) -> dict:
@@ -15,8 +14,6 @@ def score(estimate: Motion, truth: Motion, joints: list[str] | None = None, unit
     forward kinematics on the truth's skeleton) over ``joints`` (default: all). A BVH file's
     quaternion signs are arbitrary, so each estimated quaternion takes the truth's hemisphere
     before the L1."""
-    from motionrnn.inference import check_same_skeleton
-
     check_same_skeleton(estimate, truth)
     source = [m.metadata.get("source", m.name) for m in (estimate, truth)]
     if estimate.num_frames != truth.num_frames:

@@ -103,7 +103,8 @@ class SmoothingData(pl.LightningDataModule):
                  steps_per_epoch: int, val_stride: int, seed: int, num_workers: int = 0, augment: dict | None = None):
         super().__init__()
         self.num_workers = num_workers
-        self.noisy_dir, self.mix, self.window, self.augment_cfg = Path(noisy_dir), mix, window, augment or {}
+        # augment: {mirror, speed, heading} (conf/config.yaml, smoother.augment), or None: none
+        self.noisy_dir, self.mix, self.window, self.augment_cfg = Path(noisy_dir), mix, window, augment
         self.batch_size, self.steps_per_epoch, self.val_stride, self.seed = batch_size, steps_per_epoch, val_stride, seed
 
     def setup(self, stage: str | None = None):
@@ -114,12 +115,12 @@ class SmoothingData(pl.LightningDataModule):
         self.joint_names, self.fps = info.get("joint_names"), info.get("fps")
         self.parents, self.mean_offsets = info.get("parents"), info.get("mean_offsets")
         self.symmetry = None
-        if self.mean_offsets is not None and (self.augment_cfg.get("mirror", 0) > 0 or self.augment_cfg.get("heading")):
+        wanted = self.augment_cfg or {"mirror": 0.0, "speed": (1.0, 1.0), "heading": False}
+        if self.mean_offsets is not None and (wanted["mirror"] > 0 or wanted["heading"]):
             self.symmetry = find_symmetry(self.joint_names, np.asarray(self.mean_offsets), np.asarray(self.parents))
             if self.symmetry is None:
                 log.warning("no left/right symmetry found in the skeleton: mirroring and heading augmentation off")
-        augment = Augmentation(float(self.augment_cfg.get("mirror", 0.0)), tuple(self.augment_cfg.get("speed", (1.0, 1.0))),
-                               bool(self.augment_cfg.get("heading", False)), self.symmetry)
+        augment = Augmentation(float(wanted["mirror"]), tuple(wanted["speed"]), bool(wanted["heading"]), self.symmetry)
         self.train = SmoothingWindows(train, self.window, mix=self.mix, seed=self.seed, augment=augment)
         self.val = SmoothingWindows(val, self.window, stride=self.val_stride)
         self._train_loader, self._val_loader = _loaders(self.train, self.val, self.batch_size,

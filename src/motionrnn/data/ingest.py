@@ -7,13 +7,14 @@ import logging
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable
 
+from motionrnn.data.dataset_config import DatasetConfig
 from motionrnn.errors import ConfigError, UserError
 from motionrnn.io.asfamc import read_amc, read_asf
 from motionrnn.io.bvh import read_bvh
 from motionrnn.io.h36m import read_h36m_expmap
-from motionrnn.motion import Motion, canonicalize, select_joints, varying_joints
+from motionrnn.motion import Motion, canonicalize, check_same_skeleton, select_joints, varying_joints
 
 log = logging.getLogger(__name__)
 
@@ -38,21 +39,21 @@ class IngestResult:
         return info
 
 
-def _require_dir(cfg: Mapping, key: str) -> Path:
-    if cfg.get(key) == "???":  # Hydra's mark of a required value nobody set
-        raise ConfigError(f"{cfg['name']}.{key}", "must be set to the dataset's folder (e.g. dataset.root=/path/to/folder)")
-    root = Path(str(cfg[key]))
+def _require_dir(ds: DatasetConfig, key: str) -> Path:
+    if getattr(ds, key) == "???":  # Hydra's mark of a required value nobody set
+        raise ConfigError(f"{ds.name}.{key}", "must be set to the dataset's folder (e.g. dataset.root=/path/to/folder)")
+    root = Path(str(getattr(ds, key)))
     if not root.is_dir():
         raise UserError(
-            f"dataset '{cfg['name']}': folder {root} does not exist (config key '{key}'; "
+            f"dataset '{ds.name}': folder {root} does not exist (config key '{key}'; "
             "link the raw data with: make link-data DATA=/path/to/datasets)"
         )
     return root
 
 
-def _cmu_index(cfg: Mapping) -> dict[tuple[int, int], dict[str, str]]:
+def _cmu_index(ds: DatasetConfig) -> dict[tuple[int, int], dict[str, str]]:
     """Trial descriptions and frame rates from the CMU database listing, when configured."""
-    path = cfg.get("index")
+    path = ds.index
     if not path or not Path(path).is_file():
         return {}
     with open(path, newline="", encoding="utf-8-sig", errors="replace") as f:  # -sig: a BOM would hide 'Subject'
@@ -69,7 +70,7 @@ def _cmu_index(cfg: Mapping) -> dict[tuple[int, int], dict[str, str]]:
 _TRIAL = re.compile(r"^(\d+)_(\d+)$")
 
 
-def _describe_cmu(motion: Motion, index: Mapping) -> Motion:
+def _describe_cmu(motion: Motion, index: dict) -> Motion:
     match = _TRIAL.match(motion.name)
     if match:
         subject, trial = int(match[1]), int(match[2])
@@ -80,12 +81,12 @@ def _describe_cmu(motion: Motion, index: Mapping) -> Motion:
     return motion
 
 
-def _h36m_files(cfg: Mapping, key: str) -> tuple[list[tuple[Path, str, str]], list[str]]:
-    root = _require_dir(cfg, key)
+def _h36m_files(ds: DatasetConfig, key: str) -> tuple[list[tuple[Path, str, str]], list[str]]:
+    root = _require_dir(ds, key)
     found, missing = [], []
-    for subject in cfg["subjects"]:
-        for action in cfg["actions"]:
-            for sub in cfg["subsequences"]:
+    for subject in ds.subjects:
+        for action in ds.actions:
+            for sub in ds.subsequences:
                 stem = root / str(subject) / f"{action}_{sub}"
                 path = next((p for p in (stem.with_suffix(".txt"), Path(f"{stem}.txt.gz")) if p.is_file()), None)
                 if path is None:
@@ -95,46 +96,46 @@ def _h36m_files(cfg: Mapping, key: str) -> tuple[list[tuple[Path, str, str]], li
     return found, missing
 
 
-def _read_h36m(cfg: Mapping, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
-    files, missing = _h36m_files(cfg, key)
+def _read_h36m(ds: DatasetConfig, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
+    files, missing = _h36m_files(ds, key)
     return [(str(p), lambda p=p, s=s, a=a: read_h36m_expmap(p, s, a)) for p, s, a in files], missing
 
 
-def _glob(cfg: Mapping, key: str) -> list[Path]:
-    root = _require_dir(cfg, key)
-    files = sorted(root.glob(str(cfg["pattern"])))
+def _glob(ds: DatasetConfig, key: str) -> list[Path]:
+    root = _require_dir(ds, key)
+    files = sorted(root.glob(str(ds.pattern)))
     if not files:
-        raise UserError(f"dataset '{cfg['name']}': no files match {cfg['pattern']!r} in {root}")
+        raise UserError(f"dataset '{ds.name}': no files match {ds.pattern!r} in {root}")
     return files
 
 
-def _read_bvh(cfg: Mapping, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
-    index = _cmu_index(cfg)
-    return [(str(p), lambda p=p: _describe_cmu(read_bvh(p), index)) for p in _glob(cfg, key)], []
+def _read_bvh(ds: DatasetConfig, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
+    index = _cmu_index(ds)
+    return [(str(p), lambda p=p: _describe_cmu(read_bvh(p), index)) for p in _glob(ds, key)], []
 
 
-def _read_asfamc(cfg: Mapping, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
-    index = _cmu_index(cfg)
+def _read_asfamc(ds: DatasetConfig, key: str) -> tuple[list[tuple[str, Callable[[], Motion]]], list[str]]:
+    index = _cmu_index(ds)
     skeletons: dict[Path, Any] = {}
 
     def load(amc: Path) -> Motion:
         subject = amc.stem.split("_")[0]
-        asf_path = amc.parent / str(cfg["skeleton_pattern"]).format(subject=subject)
+        asf_path = amc.parent / ds.skeleton_pattern.format(subject=subject)
         if asf_path not in skeletons:
             skeletons[asf_path] = read_asf(asf_path)
         match = _TRIAL.match(amc.stem)
         row = index.get((int(match[1]), int(match[2]))) if match else None
-        fps = float(row["framerate"]) if row and row.get("framerate") else float(cfg["fps"])
+        fps = float(row["framerate"]) if row and row.get("framerate") else ds.fps
         return _describe_cmu(read_amc(amc, skeletons[asf_path], fps), index)
 
-    return [(str(p), lambda p=p: load(p)) for p in _glob(cfg, key)], []
+    return [(str(p), lambda p=p: load(p)) for p in _glob(ds, key)], []
 
 
 READERS = {"h36m_expmap": _read_h36m, "bvh": _read_bvh, "asfamc": _read_asfamc}
 
 
-def ingest_dataset(cfg: Mapping) -> IngestResult:
-    """Read, select joints, normalise and sign-align every motion that ``cfg`` names.
+def ingest_dataset(ds: DatasetConfig) -> IngestResult:
+    """Read, select joints, normalise and sign-align every motion that ``ds`` names.
 
     ``joints`` is ``all``, a list of names, or ``auto``: every joint of all files that moves in
     some motion, and their common ancestor (motion.varying_joints, threshold ``static_joint_degrees``).
@@ -145,77 +146,69 @@ def ingest_dataset(cfg: Mapping) -> IngestResult:
     A file that cannot be read stops the ingestion with its error unless ``on_bad_file: skip``,
     in which case it is listed in ``skipped_files``.
     """
-    fmt = cfg.get("format")
-    if fmt not in READERS:
-        raise ConfigError(f"{cfg.get('name', 'dataset')}.format", f"unknown format {fmt!r}; one of {sorted(READERS)}")
-    on_bad = cfg.get("on_bad_file", "fail")
-    if on_bad not in ("fail", "skip"):
-        raise ConfigError(f"{cfg['name']}.on_bad_file", f"must be 'fail' or 'skip', got {on_bad!r}")
-    keys = ["root"] + (["test_root"] if cfg.get("test_root") is not None else [])
-    joints = cfg.get("joints", "all")
-    result = IngestResult([], test_root=str(cfg["test_root"]) if "test_root" in keys else None)
+    keys = ["root"] + (["test_root"] if ds.test_root is not None else [])
+    joints = ds.joints
+    result = IngestResult([], test_root=ds.test_root)
     source_of: dict[str, str] = {}
     for key in keys:
-        loaders, missing = READERS[fmt](cfg, key)
+        loaders, missing = READERS[ds.format](ds, key)
         result.missing_files += missing
         for path, load in loaders:
             try:
                 motion = load()
             except UserError as exc:
-                if on_bad == "fail":
+                if ds.on_bad_file == "fail":
                     raise
                 log.warning("skipping %s", exc)
                 result.skipped_files[path] = str(exc)
                 continue
             if motion.name in source_of:  # splits, stores and reports know a motion by its name
-                raise UserError(f"dataset '{cfg['name']}': {path} and {source_of[motion.name]} are both motion "
+                raise UserError(f"dataset '{ds.name}': {path} and {source_of[motion.name]} are both motion "
                                 f"{motion.name!r}; rename one (names must be unique over root and test_root)")
             source_of[motion.name] = path
             if joints not in ("all", "auto"):
-                motion = _select(cfg, motion, list(joints), path)
+                motion = _select(ds, motion, list(joints), path)
             result.motions.append(motion)
             if key == "test_root":
                 result.test_motions.append(motion.name)
     if not result.motions:
-        raise UserError(f"dataset '{cfg['name']}': no motion could be read")
+        raise UserError(f"dataset '{ds.name}': no motion could be read")
     if result.test_root is not None and not result.test_motions:
-        raise UserError(f"dataset '{cfg['name']}': no motion of test_root {result.test_root} could be read")
+        raise UserError(f"dataset '{ds.name}': no motion of test_root {result.test_root} could be read")
     if result.test_root is not None and len(result.test_motions) == len(result.motions):
-        raise UserError(f"dataset '{cfg['name']}': no motion of root {cfg['root']} could be read, only test_root's")
+        raise UserError(f"dataset '{ds.name}': no motion of root {ds.root} could be read, only test_root's")
     if joints == "auto":
-        threshold = float(cfg.get("static_joint_degrees", STATIC_JOINT_DEGREES))
+        threshold = STATIC_JOINT_DEGREES if ds.static_joint_degrees is None else ds.static_joint_degrees
         chosen = varying_joints(result.motions, threshold)
-        log.info("%s: joints: auto keeps %d of %d joints (%s)", cfg["name"], len(chosen),
+        log.info("%s: joints: auto keeps %d of %d joints (%s)", ds.name, len(chosen),
                  result.motions[0].skeleton.num_joints, ", ".join(chosen))
         try:
-            result.motions = [_select(cfg, m, chosen, m.metadata.get("source", m.name)) for m in result.motions]
+            result.motions = [_select(ds, m, chosen, m.metadata.get("source", m.name)) for m in result.motions]
         except ConfigError:  # no tree of moving joints common to all files: name two whose skeletons differ
-            _check_one_topology(cfg, result.motions)
+            _check_one_topology(ds, result.motions)
             raise
-    _check_one_topology(cfg, result.motions)
+    _check_one_topology(ds, result.motions)
     result.motions = [canonicalize(m) for m in result.motions]
     result.test_motions.sort()
     return result
 
 
-def _select(cfg: Mapping, motion: Motion, joints: list[str], path: str) -> Motion:
+def _select(ds: DatasetConfig, motion: Motion, joints: list[str], path: str) -> Motion:
     try:
         return select_joints(motion, joints)
     except KeyError as exc:
         raise ConfigError(
-            f"{cfg['name']}.joints", f"unknown joint(s) {exc.args[0]} in {path}; its joints are {list(motion.skeleton.names)}"
+            f"{ds.name}.joints", f"unknown joint(s) {exc.args[0]} in {path}; its joints are {list(motion.skeleton.names)}"
         ) from None
     except ValueError as exc:
-        raise ConfigError(f"{cfg['name']}.joints", f"{path}: {exc}") from None
+        raise ConfigError(f"{ds.name}.joints", f"{path}: {exc}") from None
 
 
-def _check_one_topology(cfg: Mapping, motions: list[Motion]) -> None:
+def _check_one_topology(ds: DatasetConfig, motions: list[Motion]) -> None:
     for motion in motions[1:]:
         if not motion.skeleton.same_topology(motions[0].skeleton):
-            from motionrnn.inference import check_same_skeleton  # says which joints differ
-
             try:
                 check_same_skeleton(motions[0], motion)
             except UserError as exc:
-                raise UserError(f"dataset '{cfg['name']}': {exc}; select the same joints (config key "
-                                f"'{cfg['name']}.joints')") from None
+                raise UserError(f"dataset '{ds.name}': {exc}; select the same joints (config key "
+                                f"'{ds.name}.joints')") from None

@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Mapping
-
 import numpy as np
 
+from motionrnn.data.dataset_config import Split
 from motionrnn.errors import ConfigError
 from motionrnn.motion import Motion
 
 SPLITS = ("train", "validation", "test")
 
 
-def split_motions(motions: list[Motion], cfg: Mapping, seed: int, key: str = "dataset.split",
+def split_motions(motions: list[Motion], split: Split, seed: int, key: str = "dataset.split",
                   test: list[str] | None = None) -> dict[str, list[str]]:
     """Motion names per split.
 
@@ -23,21 +22,19 @@ def split_motions(motions: list[Motion], cfg: Mapping, seed: int, key: str = "da
     the other motions are split into train and validation alone: by the ``train`` and
     ``validation`` fractions scaled to add up to 1, or by the ``validation`` subjects (the
     config's ``test`` fraction or subjects are then unused).
-    Every split must be non-empty. A ``seed`` in ``cfg`` replaces the pipeline's seed for the
+    Every split must be non-empty. A ``seed`` of the split replaces the pipeline's seed for the
     shuffle, so that the split can stay fixed while the noise and training seed change.
     """
-    by = cfg.get("by")
-    seed = cfg.get("seed", seed)
-    if isinstance(seed, bool) or not isinstance(seed, int):
-        raise ConfigError(f"{key}.seed", f"must be an integer, got {seed!r}")
+    by = split.by
+    seed = seed if split.seed is None else split.seed
     held_out = set(test or ())
     names = sorted(m.name for m in motions if m.name not in held_out)
     if by == "fraction":
         used = SPLITS if test is None else ("train", "validation")
-        fractions = {s: cfg.get(s) for s in used}
-        for split, value in fractions.items():
+        fractions = {s: getattr(split, s) for s in used}
+        for name, value in fractions.items():
             if not isinstance(value, (int, float)) or isinstance(value, bool) or not 0 < value < 1:
-                raise ConfigError(f"{key}.{split}", f"a split fraction must lie in (0, 1), got {value!r}")
+                raise ConfigError(f"{key}.{name}", f"a split fraction must lie in (0, 1), got {value!r}")
         total = sum(fractions.values())
         if test is None and abs(total - 1.0) > 1e-6:
             raise ConfigError(key, f"the fractions must add up to 1, got {total:g}")
@@ -46,10 +43,10 @@ def split_motions(motions: list[Motion], cfg: Mapping, seed: int, key: str = "da
         n_test = 0 if test is not None else int(round(fractions["test"] * len(names)))
         cut = {"validation": order[:n_val], "test": order[n_val : n_val + n_test], "train": order[n_val + n_test :]}
         result = {s: sorted(names[i] for i in cut[s]) for s in SPLITS}
-    elif by == "subject":
+    else:  # by subject
         subject_of = {m.name: m.subject for m in motions}
-        test_subjects = [] if test is not None else [str(s) for s in cfg.get("test", [])]
-        val = [str(s) for s in cfg.get("validation", [])]
+        test_subjects = [] if test is not None else [str(s) for s in _subjects(split.test, f"{key}.test")]
+        val = [str(s) for s in _subjects(split.validation, f"{key}.validation")]
         if set(test_subjects) & set(val):
             raise ConfigError(key, f"subjects {sorted(set(test_subjects) & set(val))} are in both test and validation")
         result = {
@@ -57,12 +54,19 @@ def split_motions(motions: list[Motion], cfg: Mapping, seed: int, key: str = "da
             "validation": [n for n in names if subject_of[n] in val],
             "train": [n for n in names if subject_of[n] not in test_subjects and subject_of[n] not in val],
         }
-    else:
-        raise ConfigError(f"{key}.by", f"must be 'fraction' or 'subject', got {by!r}")
     if test is not None:
         result["test"] = sorted(m.name for m in motions if m.name in held_out)
-    for split in SPLITS:
-        if not result[split]:
-            raise ConfigError(key, f"leaves the {split} split empty ({len(names)} motions"
+    for name in SPLITS:
+        if not result[name]:
+            raise ConfigError(key, f"leaves the {name} split empty ({len(names)} motions"
                               + (f" besides {len(held_out)} of test_root)" if test is not None else ")"))
     return result
+
+
+def _subjects(value, key: str) -> list:
+    """A by-subject split's list of subjects (none: an empty split of that name is refused below)."""
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise ConfigError(key, f"a split by subject lists subjects, got {value!r}")
+    return value

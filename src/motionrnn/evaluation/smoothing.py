@@ -14,7 +14,7 @@ import numpy as np
 from motionrnn.baselines import filters, kalman
 from motionrnn.data.noise import synthesize_set
 from motionrnn.data.noise_config import NoiseConfig
-from motionrnn.evaluation.metrics import l1_distance
+from motionrnn.evaluation.metrics import geodesic_deg, l1_distance, motion_metrics, position_errors
 from motionrnn.geometry.kinematics import forward_kinematics
 from motionrnn.geometry.quaternion import qnormalize
 from motionrnn.io.files import atomic_output
@@ -128,29 +128,6 @@ def choose_parameters(tuning: NoisySet, fps: float, metric: str | tuple[str, ...
         for m in metrics:
             chosen[m][name] = best[m][1]
     return chosen[metric] if isinstance(metric, str) else chosen
-
-
-def geodesic_deg(estimate: np.ndarray, truth: np.ndarray) -> float:
-    """Mean rotation angle between estimate and truth, sign-invariant, in degrees."""
-    dots = np.abs(np.sum(qnormalize(estimate) * qnormalize(truth), axis=-1))
-    return float(np.degrees(2 * np.arccos(np.clip(dots, 0.0, 1.0))).mean())
-
-
-def position_errors(estimate: np.ndarray, truth: np.ndarray, skeleton: Skeleton, unit_mm: float) -> tuple[float, float]:
-    """Root-relative mean per-joint position error and acceleration error, in mm (per frame^2)."""
-    zeros = np.zeros((len(truth), 3))
-    p_est = forward_kinematics(qnormalize(estimate), zeros, skeleton.offsets, skeleton.parents) * unit_mm
-    p_gt = forward_kinematics(truth, zeros, skeleton.offsets, skeleton.parents) * unit_mm
-    mpjpe = float(np.linalg.norm(p_est - p_gt, axis=-1).mean())
-    accel = np.diff(p_est, 2, axis=0) - np.diff(p_gt, 2, axis=0)
-    return mpjpe, float(np.linalg.norm(accel, axis=-1).mean()) if len(accel) else float("nan")
-
-
-def motion_metrics(estimate: np.ndarray, truth: np.ndarray, skeleton: Skeleton, unit_mm: float) -> dict[str, float]:
-    """The four metrics of one estimate of one motion."""
-    mpjpe, accel = position_errors(estimate, truth, skeleton, unit_mm)
-    return {"l1": l1_distance(estimate, truth), "geodesic_deg": geodesic_deg(estimate, truth), "mpjpe_mm": mpjpe,
-            "accel_error": accel}
 
 
 def evaluate_set(data: NoisySet, methods: dict[str, Callable], skeletons: dict[str, Skeleton], unit_mm: float,

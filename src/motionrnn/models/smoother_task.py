@@ -19,12 +19,13 @@ class SmootherTask(Task):
                  joint_names: list[str] | None = None, fps: float | None = None, skeleton: dict | None = None):
         super().__init__(optim)
         self.save_hyperparameters()
-        self.model = Smoother(joints, model["hidden_size"], model["num_layers"], model["cell"], smoother["fusion"],
-                              smoother["features"], smoother["bidirectional"], smoother["use_masks"],
-                              tuple(smoother.get("taps", (0, -1))), smoother.get("base", "none"),
-                              smoother.get("base_params"), fps)
+        self.model = Smoother(joints=joints, hidden_size=model["hidden_size"], num_layers=model["num_layers"],
+                              cell=model["cell"], fusion=smoother["fusion"], features=smoother["features"],
+                              bidirectional=smoother["bidirectional"], use_masks=smoother["use_masks"],
+                              taps=tuple(smoother["taps"]), base=smoother["base"], base_params=smoother["base_params"],
+                              fps=fps)
         self.train_loss = LOSSES[smoother["loss"]]
-        weights = (smoother.get("position_weight", 0.0), smoother.get("acceleration_weight", 0.0))
+        weights = (smoother["position_weight"], smoother["acceleration_weight"])
         self.pose_loss = None
         if any(w > 0 for w in weights):
             if skeleton is None:

@@ -9,16 +9,12 @@ so a key missing from the composed configuration is an error too."""
 
 from __future__ import annotations
 
-import copy
-import difflib
-import math
-import types
-import typing
-from dataclasses import MISSING, asdict, dataclass, field, fields, is_dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any, Literal, Mapping
 
+from motionrnn.data.dataset_config import DatasetConfig
 from motionrnn.data.noise_config import NoiseConfig, noise_mix
-from motionrnn.errors import ConfigError
+from motionrnn.sections import choice, parse_section, positive, probability
 
 TASKS = ("predictor", "smoother", "smoother_online")
 # The smoother's two models: the offline one (`smoother`, what `motionrnn smooth` uses) and the
@@ -26,20 +22,6 @@ TASKS = ("predictor", "smoother", "smoother_online")
 SMOOTHERS = ("smoother", "smoother_online")
 # The noise scales a sweep's `noise_level` multiplies (conf/sweep/noise_levels.yaml).
 NOISE_LEVEL_KEYS = ("p", "imprecision_mean", "imprecision_std", "bias_mean", "bias_std")
-
-
-def positive(minimum: float = 0, strict: bool = True, **kw):
-    """A number above ``minimum`` (at or above it when not ``strict``)."""
-    return field(metadata={"minimum": minimum, "strict": strict}, **kw)
-
-
-def probability(**kw):
-    """A number in [0, 1]."""
-    return field(metadata={"minimum": 0, "strict": False, "maximum": 1}, **kw)
-
-
-def choice(*allowed, **kw):
-    return field(metadata={"choices": tuple(allowed)}, **kw)
 
 
 @dataclass(frozen=True)
@@ -192,127 +174,55 @@ class Settings:
     optim: Optim
     predictor: Predictor
     smoother: Smoother
-    noise: NoiseConfig
+    noise: NoiseConfig          # scaled by noise_level when that is set
     pipeline: Pipeline
     evaluation: Evaluation
     mlflow: MLflow
     ablation: Ablation
-    dataset: dict            # dataset sections stay mappings: each reader checks its own keys
-    prediction_dataset: dict
-    extra_datasets: dict | None = None
+    dataset: DatasetConfig             # the smoother's
+    prediction_dataset: DatasetConfig  # the predictor's
+    extra_datasets: dict | None = None  # name -> DatasetConfig: ingested and summarised as well
     # The experiment app's keys (conf/experiment.yaml, conf/sweep/).
     task: str | None = choice(*TASKS, None, default=None)
     experiment: Experiment | None = None
     noise_level: float | None = positive(strict=False, default=None)
-    # The validated mapping (noise scaled by noise_level), for modules that still read dicts.
-    raw: dict = field(default_factory=dict, metadata={"internal": True})
 
     def smoother_for(self, task: str) -> Smoother:
         """The settings of one of the smoother's models (SMOOTHERS)."""
         if task == "smoother_online":
             merged = {**asdict(self.smoother), **self.smoother.online, "online": {}}
-            return _section(Smoother, merged, "smoother.online")
+            return parse_section(Smoother, merged, "smoother.online")
         return self.smoother
 
-
-def _type_name(hint) -> str:
-    names = {int: "an integer", float: "a number", bool: "true or false", str: "a string",
-             list: "a list", dict: "a mapping", type(None): "null"}
-    if typing.get_origin(hint) is Literal:
-        return " or ".join(repr(a) for a in typing.get_args(hint))
-    return names.get(hint, getattr(hint, "__name__", str(hint)))
-
-
-def _value(hint, value, key: str):
-    """``value`` checked (and converted: an int where a float goes) against the type ``hint``."""
-    origin = typing.get_origin(hint)
-    if origin in (typing.Union, types.UnionType):
-        options = typing.get_args(hint)
-        if value is None and type(None) in options:
-            return None
-        for option in options:
-            try:
-                return _value(option, value, key)
-            except ConfigError:
-                pass
-        wanted = " or ".join(_type_name(o) for o in options if o is not type(None))
-        raise ConfigError(key, f"must be {wanted}, got {value!r}")
-    if origin is Literal:
-        if value not in typing.get_args(hint):
-            raise ConfigError(key, f"must be {_type_name(hint)}, got {value!r}")
-        return value
-    if hint is NoiseConfig:
-        if not isinstance(value, Mapping):
-            raise ConfigError(key, f"must be a mapping, got {value!r}")
-        return NoiseConfig.from_dict(value, prefix=key)
-    if is_dataclass(hint):
-        return _section(hint, value, key)
-    if hint is float and isinstance(value, int) and not isinstance(value, bool):
-        value = float(value)
-    ok = isinstance(value, origin or hint) and not (hint in (int, float) and isinstance(value, bool))
-    if not ok or (hint is float and not math.isfinite(value)):
-        raise ConfigError(key, f"must be {_type_name(hint)}, got {value!r}")
-    return value
+    def datasets(self) -> list[DatasetConfig]:
+        """Every dataset the pipeline ingests: the predictor's, the smoother's and the extras,
+        each once (by name)."""
+        unique: dict[str, DatasetConfig] = {}
+        for ds in (self.prediction_dataset, self.dataset, *(self.extra_datasets or {}).values()):
+            unique.setdefault(ds.name, ds)
+        return list(unique.values())
 
 
-def _check_range(spec, value, key: str) -> None:
-    if "choices" in spec.metadata and value not in spec.metadata["choices"]:
-        raise ConfigError(key, f"must be one of {list(spec.metadata['choices'])}, got {value!r}")
-    if "minimum" in spec.metadata and value is not None and isinstance(value, (int, float)):
-        low, strict = spec.metadata["minimum"], spec.metadata["strict"]
-        if value < low or (strict and value == low):
-            kind = "integer" if isinstance(value, int) else "number"
-            bound = f"a positive {kind}" if strict and low == 0 else f"above {low}" if strict else f"at least {low}"
-            raise ConfigError(key, f"must be {bound}, got {value!r}")
-    if "maximum" in spec.metadata and isinstance(value, (int, float)) and value > spec.metadata["maximum"]:
-        raise ConfigError(key, f"must be at most {spec.metadata['maximum']}, got {value!r}")
-
-
-def _section(cls, data, prefix: str):
-    if not isinstance(data, Mapping):
-        raise ConfigError(prefix or "(top level)", f"must be a mapping, got {data!r}")
-    specs = {f.name: f for f in fields(cls) if not f.metadata.get("internal")}
-    for key in data:
-        if key not in specs:
-            close = difflib.get_close_matches(str(key), specs, n=1)
-            hint = f" (did you mean {close[0]}?)" if close else f"; known: {sorted(specs)}"
-            raise ConfigError(f"{prefix}.{key}" if prefix else str(key), f"unknown key{hint}")
-    hints = typing.get_type_hints(cls)
-    values = {}
-    for name, spec in specs.items():
-        key = f"{prefix}.{name}" if prefix else name
-        if name not in data:
-            if spec.default is MISSING:
-                raise ConfigError(key, "missing")
-            continue
-        values[name] = _value(hints[name], data[name], key)
-        _check_range(spec, values[name], key)
-    return cls(**values)
-
-
-def scale_noise(cfg: dict) -> dict:
-    """``cfg`` with the configured noise's scales and lost-tracking rate multiplied by
-    ``noise_level`` when it is set (the noise_levels sweep), whatever `noise=` composed."""
-    level = cfg.get("noise_level")
-    if level is None or not isinstance(cfg.get("noise"), Mapping):
-        return cfg
-    if isinstance(level, bool) or not isinstance(level, (int, float)) or level < 0:
-        raise ConfigError("noise_level", f"must be a number at least 0, got {level!r}")
-    cfg = copy.deepcopy(cfg)
-    for key in NOISE_LEVEL_KEYS:
-        if isinstance(cfg["noise"].get(key), (int, float)):
-            cfg["noise"][key] = cfg["noise"][key] * level
-    return cfg
+def scaled_noise(noise: NoiseConfig, level: float | None) -> NoiseConfig:
+    """``noise`` with its scales and lost-tracking rate multiplied by ``level`` when it is set (the
+    noise_levels sweep), whatever `noise=` composed."""
+    if level is None:
+        return noise
+    scaled = {key: getattr(noise, key) * level for key in NOISE_LEVEL_KEYS}
+    return NoiseConfig.from_dict({**noise.to_dict(), **scaled}, prefix="noise (scaled by noise_level)")
 
 
 def parse(cfg: Mapping) -> Settings:
     """The composed configuration (conf/ through Hydra, or params.yaml) as Settings."""
-    raw = scale_noise(dict(cfg))
-    settings = _section(Settings, raw, "")
+    settings = parse_section(Settings, cfg)
+    extras = settings.extra_datasets
+    if extras is not None:
+        extras = {name: DatasetConfig.from_dict(ds, f"extra_datasets.{name}") for name, ds in extras.items()}
+    settings = replace(settings, noise=scaled_noise(settings.noise, settings.noise_level), extra_datasets=extras)
     # the causal model's settings and the training noise mix, checked now rather than in training
     settings.smoother_for("smoother_online")
-    noise_mix(raw["noise"], settings.smoother.training_mix)
-    return replace(settings, raw=raw)
+    noise_mix(settings.noise.to_dict(), settings.smoother.training_mix)
+    return settings
 
 
 def as_dict(section) -> dict[str, Any]:

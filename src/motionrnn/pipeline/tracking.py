@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, TypeVar
 
-from motionrnn.config import get
+from motionrnn.pipeline.settings import MLflow, Settings
 
 log = logging.getLogger(__name__)
 T = TypeVar("T")
@@ -22,6 +22,16 @@ PARENT_TAG = "mlflow.parentRunId"  # MLflow's own tag: the UI nests a run under 
 # MLflow 3's experiment type: its UI opens an untyped experiment on the GenAI overview, a typed
 # one on the model-training view (runs, metrics, charts).
 KIND_TAG, KIND = "mlflow.experimentKind", "custom_model_development"
+DESCRIPTION_TAG = "mlflow.note.content"  # the experiment's description in the UI
+# What each experiment holds, for the reader of `mlflow ui` (experiments not listed get none).
+DESCRIPTIONS = {
+    "predictor": "Training runs of the motion predictor (Human3.6M, Martinez et al. protocol on S5); one run per "
+                 "training, its evaluation logged onto it.",
+    "smoother": "Training runs of the offline two-view smoother (`motionrnn smooth --learned`), with their evaluation.",
+    "smoother_online": "Training runs of the causal smoother (live use, `motionrnn smooth --learned --online`).",
+    "ablation": "Hydra sweeps of the experiment app: one parent run per sweep, its jobs nested under it "
+                "(reports/ablation/<sweep>.md).",
+}
 HOST_TAG, PID_TAG = "host", "pid"  # the process behind a run, to tell a killed run from a live one
 
 
@@ -85,28 +95,29 @@ def open_client(tracking_uri: str):
     return client
 
 
-def artifact_location(mlflow_cfg: dict) -> str | None:
+def artifact_location(mlflow: MLflow) -> str | None:
     """Where a new experiment keeps its artifacts: mlflow.artifact_location for a local store; a
     tracking server chooses itself (its --artifacts-destination), so None."""
-    if mlflow_cfg["tracking_uri"].startswith(("http://", "https://")):
+    if mlflow.tracking_uri.startswith(("http://", "https://")):
         return None
-    return Path(mlflow_cfg["artifact_location"]).resolve().as_uri()
+    return Path(mlflow.artifact_location).resolve().as_uri()
 
 
-def experiment_id(client, name: str, mlflow_cfg: dict) -> str:
-    """The id of MLflow experiment ``name``, created if new (see artifact_location) and typed as
-    model training for the UI."""
+def experiment_id(client, name: str, mlflow: MLflow) -> str:
+    """The id of MLflow experiment ``name``, created if new (see artifact_location), typed as
+    model training for the UI and described (DESCRIPTIONS)."""
     from mlflow.exceptions import MlflowException
 
+    tags = {KIND_TAG: KIND, **({DESCRIPTION_TAG: DESCRIPTIONS[name]} if name in DESCRIPTIONS else {})}
     found = with_retries(lambda: client.get_experiment_by_name(name))
     if found is None:
         try:
-            return with_retries(lambda: client.create_experiment(name, artifact_location(mlflow_cfg),
-                                                                 tags={KIND_TAG: KIND}))
+            return with_retries(lambda: client.create_experiment(name, artifact_location(mlflow), tags=tags))
         except MlflowException:  # another job created it a moment ago
             found = client.get_experiment_by_name(name)
-    if KIND_TAG not in found.tags:  # made before experiments were typed
-        with_retries(lambda: client.set_experiment_tag(found.experiment_id, KIND_TAG, KIND))
+    for key, value in tags.items():  # experiments made before they were typed and described
+        if key not in found.tags:
+            with_retries(lambda: client.set_experiment_tag(found.experiment_id, key, value))
     return found.experiment_id
 
 
@@ -155,15 +166,15 @@ def log_results(client, run_id: str, metrics: dict[str, float], artifacts: Path 
         client.log_artifacts(run_id, str(artifacts), artifact_path=artifacts.name)
 
 
-def log_evaluation(cfg: dict, task: str, metrics: dict[str, float], artifacts: Path) -> None:
+def log_evaluation(settings: Settings, task: str, metrics: dict[str, float], artifacts: Path) -> None:
     """Log metrics and a folder of files to the run recorded in reports/train/<task>.json.
     A missing run (a model trained elsewhere) is reported, not fatal."""
     from mlflow.exceptions import MlflowException
 
-    report = Path(get(cfg, "paths.reports")) / "train" / f"{task}.json"
+    report = Path(settings.paths.reports) / "train" / f"{task}.json"
     try:
         run_id = json.loads(report.read_text())["mlflow_run_id"]
-        log_results(open_client(get(cfg, "mlflow.tracking_uri")), run_id, metrics, artifacts)
+        log_results(open_client(settings.mlflow.tracking_uri), run_id, metrics, artifacts)
     except (OSError, KeyError, ValueError, MlflowException) as exc:
         log.warning("evaluation not logged to MLflow (%s): %s", report, exc)
 

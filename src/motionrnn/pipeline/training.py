@@ -18,13 +18,13 @@ import torch
 from pytorch_lightning.callbacks import Callback, EarlyStopping, ModelCheckpoint
 from pytorch_lightning.loggers import MLFlowLogger
 
-from motionrnn.codedeps import import_closure
+from motionrnn.pipeline.codedeps import import_closure
 from motionrnn.data.datamodules import PredictionData, SmoothingData
 from motionrnn.data.noise_config import noise_mix
 from motionrnn.errors import UserError
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.models.tasks import PredictorTask
-from motionrnn.settings import SMOOTHERS, Settings, as_dict
+from motionrnn.pipeline.settings import SMOOTHERS, Settings, as_dict
 
 log = logging.getLogger(__name__)
 
@@ -43,11 +43,11 @@ def task_config(settings: Settings, task: str) -> dict:
              "trainer": as_dict(settings.trainer)}
     if task == "predictor":
         parts["predictor"] = as_dict(settings.predictor)
-        parts["dataset"] = settings.prediction_dataset["name"]
+        parts["dataset"] = settings.prediction_dataset.name
     else:
         parts["smoother"] = _smoother_dict(settings, task)
-        parts["dataset"] = settings.dataset["name"]
-        parts["unit_mm"] = float(settings.dataset.get("unit_mm", 1.0))
+        parts["dataset"] = settings.dataset.name
+        parts["unit_mm"] = settings.dataset.unit_mm
         parts["noise"] = as_dict(settings.noise)
     return parts
 
@@ -66,7 +66,7 @@ def build(settings: Settings, task: str):
     loading = {"batch_size": optim.batch_size, "steps_per_epoch": trainer.steps_per_epoch,
                "val_stride": trainer.val_stride, "seed": seed, "num_workers": trainer.num_workers}
     if task == "predictor":
-        pred, name = settings.predictor, settings.prediction_dataset["name"]
+        pred, name = settings.predictor, settings.prediction_dataset.name
         data = PredictionData(Path(paths.resampled) / f"{name}.npz", Path(paths.splits) / f"{name}.json",
                               pred.observed, pred.predicted, mirror=pred.mirror, **loading)
         data.setup()
@@ -76,14 +76,14 @@ def build(settings: Settings, task: str):
         raise UserError(f"unknown task {task!r}")
     smoother = _smoother_dict(settings, task)
     model["hidden_size"] = smoother.pop("hidden_size") or model["hidden_size"]
-    mix = noise_mix(settings.raw["noise"], smoother["training_mix"]) if smoother["fresh_noise"] else None
+    mix = noise_mix(settings.noise.to_dict(), smoother["training_mix"]) if smoother["fresh_noise"] else None
     if smoother["use_masks"] == "auto":
         smoother["use_masks"] = any(n.masks_frames for _, n in mix) if mix else settings.noise.masks_frames
     data = SmoothingData(Path(paths.noisy), mix, smoother["window"], augment=smoother["augment"], **loading)
     data.setup()
     skeleton = None
     if data.mean_offsets is not None:  # the pose terms of the loss use the training data's mean skeleton, in metres
-        metres = float(settings.dataset.get("unit_mm", 1.0)) / 1000
+        metres = settings.dataset.unit_mm / 1000
         skeleton = {"parents": data.parents, "offsets_m": (np.asarray(data.mean_offsets) * metres).tolist()}
     return data, SmootherTask(data.joints, model, smoother, as_dict(optim), data.joint_names, data.fps, skeleton)
 
@@ -110,7 +110,7 @@ def weight_code() -> list[Path]:
 
 
 def _code_digest() -> str:
-    package = Path(__file__).parent
+    package = Path(__file__).parents[1]
     digest = hashlib.sha256()
     for file in weight_code():
         digest.update(file.as_posix().encode() + b"\0" + (package / file).read_bytes())
@@ -154,14 +154,16 @@ def _resume_checkpoint(out_dir: Path, fingerprint: str) -> str | None:
 
 
 def run_name(settings: Settings, task: str) -> str:
-    """What a run is, at a glance in the MLflow UI: task, profile, cell, e.g. smoother-cpu-lstm."""
-    return f"{task}-{settings.trainer.profile}-{settings.model.cell}"
+    """What a run is, at a glance in the MLflow UI, told apart from the others of its task: task,
+    profile, cell, dataset and start time, e.g. smoother-cpu-lstm-cmu_iclone-1217-1305."""
+    dataset = settings.prediction_dataset if task == "predictor" else settings.dataset
+    return f"{task}-{settings.trainer.profile}-{settings.model.cell}-{dataset.name}-{time.strftime('%m%d-%H%M')}"
 
 
 def run_tags(settings: Settings, task: str) -> dict[str, str]:
     """The tags of every training run: commit, task, profile, the process behind it (see
     tracking.close_stale_runs) and, under `dvc exp run`, the experiment's name."""
-    from motionrnn.tracking import process_tags
+    from motionrnn.pipeline.tracking import process_tags
 
     tags = {"git_commit": git_commit(), "task": task, "profile": settings.trainer.profile, **process_tags()}
     if os.environ.get("DVC_EXP_NAME"):
@@ -240,18 +242,18 @@ def train(settings: Settings, task: str, out_dir: Path, report_path: Path | None
     existing run ``run_id`` (a sweep job's, created with its tags beforehand)."""
     import sys
 
-    from motionrnn.tracking import close_stale_runs, experiment_id, open_client
+    from motionrnn.pipeline.tracking import close_stale_runs, experiment_id, open_client
 
-    trainer_cfg, mlflow_cfg = settings.trainer, as_dict(settings.mlflow)
+    trainer_cfg = settings.trainer
     pl.seed_everything(settings.seed, workers=True, verbose=False)
     data, module = build(settings, task)
     out_dir = Path(out_dir)
     resume = _resume_checkpoint(out_dir, _fingerprint(settings, task))
 
-    client = open_client(mlflow_cfg["tracking_uri"])  # creates a new SQLite store safely before the logger uses it
+    client = open_client(settings.mlflow.tracking_uri)  # creates a new SQLite store safely before the logger uses it
     if run_id is None:
-        close_stale_runs(client, experiment_id(client, task, mlflow_cfg))
-    logger = MLFlowLogger(experiment_name=task, tracking_uri=mlflow_cfg["tracking_uri"],
+        close_stale_runs(client, experiment_id(client, task, settings.mlflow))
+    logger = MLFlowLogger(experiment_name=task, tracking_uri=settings.mlflow.tracking_uri,
                           artifact_location=None, run_name=None if run_id else run_name(settings, task),
                           tags=None if run_id else run_tags(settings, task), run_id=run_id)
     logger.log_hyperparams(flatten(task_config(settings, task)))

@@ -1,5 +1,5 @@
 """The ablation report of a sweep, read back from MLflow: reports/ablation/<sweep>.md and
-<sweep>.png. `python -m motionrnn.stages.ablation --sweep NAME`; the DVC stage
+<sweep>.png. `python -m motionrnn.pipeline.stages.ablation --sweep NAME`; the DVC stage
 ablation_noise_cell runs it after its sweep."""
 
 from __future__ import annotations
@@ -8,12 +8,12 @@ import argparse
 import time
 from pathlib import Path
 
-from motionrnn.config import get, load_params
+from motionrnn.pipeline.config import load_settings
 from motionrnn.errors import UserError
-from motionrnn.evaluation.ablation import jobs_from_runs, markdown_report, plot_ablation, prediction_cells, sweep_order
+from motionrnn.pipeline.ablation import jobs_from_runs, markdown_report, plot_ablation, prediction_cells, sweep_order
 from motionrnn.io.files import write_text
-from motionrnn.stages import run_stage
-from motionrnn.tracking import open_client, sweep_runs
+from motionrnn.pipeline.stages import run_stage
+from motionrnn.pipeline.tracking import open_client, sweep_runs
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -23,13 +23,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--cells", type=Path, help="also write the predictor's Table 3 cells over the sweep's "
                                                    "finished jobs (mean ± std, e.g. over seeds) to this file")
     args = parser.parse_args(argv)
-    cfg = load_params()
-    uri = args.tracking_uri or get(cfg, "mlflow.tracking_uri")
-    experiment = get(cfg, "mlflow.sweep_experiment")
+    settings = load_settings()
+    uri = args.tracking_uri or settings.mlflow.tracking_uri
+    experiment = settings.mlflow.sweep_experiment
     parent, runs = sweep_runs(open_client(uri), experiment, args.sweep)
     if parent is None:
         raise UserError(f"no sweep '{args.sweep}' in MLflow experiment '{experiment}' at {uri} "
-                        f"(run `python -m motionrnn.experiment -m +sweep={args.sweep}` first)")
+                        f"(run `python -m motionrnn.pipeline.experiment -m +sweep={args.sweep}` first)")
     jobs = jobs_from_runs(runs)
     finished = sum(j.status == "FINISHED" for j in jobs)
     started = time.strftime("%Y-%m-%d %H:%M", time.localtime(parent.info.start_time / 1000))
@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> None:
               f"(git {parent.data.tags.get('git_commit', 'unknown')[:10]}): {len(jobs)} jobs, {finished} finished, "
               f"{len(jobs) - finished} not.",
               f"Command-line overrides: `{parent.data.tags.get('overrides') or 'none'}`.", ""]
-    out = Path(get(cfg, "paths.reports")) / "ablation"
+    out = Path(settings.paths.reports) / "ablation"
     order = sweep_order(parent.data.params)  # rows and figure in the order the sweep lists its values
     plot_ablation(jobs, out / f"{args.sweep}.png", order)
     write_text(out / f"{args.sweep}.md", markdown_report(args.sweep, jobs, header, f"{args.sweep}.png", order))

@@ -10,12 +10,11 @@ from pathlib import Path
 
 import torch
 
-from motionrnn.config import load_params
-from motionrnn.evaluation.evaluate_prediction import evaluate_predictor
 from motionrnn.io.files import atomic_output, write_text
-from motionrnn.settings import parse
-from motionrnn.stages import run_stage
-from motionrnn.tracking import log_evaluation
+from motionrnn.pipeline.config import load_settings
+from motionrnn.pipeline.evaluate_prediction import evaluate_predictor
+from motionrnn.pipeline.stages import run_stage
+from motionrnn.pipeline.tracking import log_evaluation
 
 SKIPPED = "pipeline.predictor is false"  # as train_predictor's report says (stages/train.py)
 
@@ -40,14 +39,13 @@ def write_skipped(out: Path) -> None:
 
 
 def main() -> None:
-    settings = parse(load_params())
-    cfg = settings.raw
+    settings = load_settings()
     if not settings.pipeline.predictor:
         write_skipped(Path(settings.paths.reports) / "prediction")
         return
     torch.set_num_threads(settings.trainer.threads)
-    out, metrics = evaluate_predictor(cfg)
-    log_evaluation(cfg, "predictor", metrics, out)
+    out, metrics = evaluate_predictor(settings)
+    log_evaluation(settings, "predictor", metrics, out)
 
 
 if __name__ == "__main__":

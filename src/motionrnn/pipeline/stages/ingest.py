@@ -5,22 +5,22 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from motionrnn.config import dataset_configs, get, load_params
 from motionrnn.data.ingest import ingest_dataset
 from motionrnn.io.store import save_store
-from motionrnn.stages import run_stage
+from motionrnn.pipeline.config import load_settings
+from motionrnn.pipeline.stages import run_stage
 
 log = logging.getLogger("motionrnn.ingest")
 
 
 def main() -> None:
-    cfg = load_params()
-    out_dir = Path(get(cfg, "paths.ingested"))
-    for ds in dataset_configs(cfg):
+    settings = load_settings()
+    out_dir = Path(settings.paths.ingested)
+    for ds in settings.datasets():
         result = ingest_dataset(ds)
-        save_store(out_dir / f"{ds['name']}.npz", result.motions, info=result.info())
+        save_store(out_dir / f"{ds.name}.npz", result.motions, info=result.info())
         log.info(
-            "%s: %d motions, %d missing files%s", ds["name"], len(result.motions), len(result.missing_files),
+            "%s: %d motions, %d missing files%s", ds.name, len(result.motions), len(result.missing_files),
             f" ({', '.join(result.missing_files)})" if result.missing_files else "",
         )
 

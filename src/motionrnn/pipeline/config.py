@@ -67,7 +67,7 @@ def dump_params(path: Path = DEFAULT_PARAMS, overrides: list[str] | None = None,
     from omegaconf import OmegaConf
 
     from motionrnn.io.files import atomic_output
-    from motionrnn.settings import parse
+    from motionrnn.pipeline.settings import parse
 
     cfg = compose(overrides, conf_dir)
     parse(cfg)
@@ -100,16 +100,6 @@ def load_params(path: Path = DEFAULT_PARAMS) -> dict[str, Any]:
     return cfg
 
 
-def get(cfg: dict, dotted: str) -> Any:
-    """cfg['a']['b'] for 'a.b', with a ConfigError naming the key when it is absent."""
-    node: Any = cfg
-    for part in dotted.split("."):
-        if not isinstance(node, dict) or part not in node:
-            raise ConfigError(dotted, "missing")
-        node = node[part]
-    return node
-
-
 def with_overrides(cfg: dict, overrides: list[str]) -> dict:
     """A copy of cfg with each ``dotted.key=value`` (the value read as YAML) put in; the key must
     exist already, so that a typo is an error rather than a silently ignored setting."""
@@ -122,24 +112,22 @@ def with_overrides(cfg: dict, overrides: list[str]) -> dict:
         dotted, sep, text = override.partition("=")
         if not sep or not dotted:
             raise ConfigError(override, "an override is KEY=VALUE, e.g. model.cell=gru")
-        *parents, leaf = dotted.split(".")
-        node = get(out, ".".join(parents)) if parents else out
-        if not isinstance(node, dict) or leaf not in node:
-            raise ConfigError(dotted, "no such key to override")
-        node[leaf] = yaml.safe_load(text)
+        node, parts = out, dotted.split(".")
+        for depth, part in enumerate(parts):
+            if not isinstance(node, dict) or part not in node:
+                raise ConfigError(".".join(parts[: depth + 1]), "no such key to override")
+            if depth < len(parts) - 1:
+                node = node[part]
+        node[parts[-1]] = yaml.safe_load(text)
     return out
 
 
-def dataset_configs(cfg: dict) -> list[dict]:
-    """Every dataset the pipeline ingests: the predictor's, the smoother's and the extras,
-    each once (by name)."""
-    candidates = [get(cfg, "prediction_dataset"), get(cfg, "dataset"), *(cfg.get("extra_datasets") or {}).values()]
-    unique: dict[str, dict] = {}
-    for ds in candidates:
-        if "name" not in ds:
-            raise ConfigError("dataset.name", "every dataset config needs a name")
-        unique.setdefault(ds["name"], ds)
-    return list(unique.values())
+def load_settings(path: Path = DEFAULT_PARAMS, overrides: list[str] = ()):
+    """params.yaml (with ``overrides``, as with_overrides) parsed into Settings: what every stage
+    starts from."""
+    from motionrnn.pipeline.settings import parse
+
+    return parse(with_overrides(load_params(path), list(overrides)))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -147,7 +135,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. resample.fps=30")
     parser.add_argument("-o", "--output", type=Path, default=DEFAULT_PARAMS)
     args = parser.parse_args(argv)
-    from motionrnn.stages import run_stage
+    from motionrnn.pipeline.stages import run_stage
 
     run_stage(lambda: dump_params(args.output, args.overrides))
 

@@ -10,14 +10,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from motionrnn.config import get
 from motionrnn.errors import ConfigError
 from motionrnn.evaluation.prediction import Predict, evaluate, zero_velocity
 from motionrnn.evaluation.prediction_report import all_actions_table, plot_error_vs_horizon, read_reported, table3
 from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
 from motionrnn.models.tasks import PredictorTask
-from motionrnn.tracking import flat_metrics
+from motionrnn.pipeline.settings import Settings
+from motionrnn.pipeline.tracking import flat_metrics
 
 
 def load_predictor(path: Path) -> tuple[str, Predict]:
@@ -31,12 +31,12 @@ def load_predictor(path: Path) -> tuple[str, Predict]:
     return str(task.hparams.model["cell"]), predict
 
 
-def load_predictors(cfg: dict) -> dict[str, Predict]:
+def load_predictors(settings: Settings) -> dict[str, Predict]:
     """best.ckpt of every folder under paths.models that evaluation.predictors lists, named by
     its cell type (as in a sweep job's metrics), so two of one cell are an error."""
     predictors: dict[str, Predict] = {}
-    for folder in get(cfg, "evaluation.predictors"):
-        path = Path(get(cfg, "paths.models")) / str(folder) / "best.ckpt"
+    for folder in settings.evaluation.predictors:
+        path = Path(settings.paths.models) / str(folder) / "best.ckpt"
         if not path.is_file():
             raise ConfigError("evaluation.predictors", f"{path}: no such checkpoint (train it first)")
         name, predict = load_predictor(path)
@@ -46,25 +46,28 @@ def load_predictors(cfg: dict) -> dict[str, Predict]:
     return predictors
 
 
-def evaluate_predictor(cfg: dict) -> tuple[Path, dict[str, float]]:
+def evaluate_predictor(settings: Settings) -> tuple[Path, dict[str, float]]:
     """The test subject's errors by the Martinez et al. protocol for the zero-velocity baseline
     and every predictor of evaluation.predictors, beside the published rows of
     paths.paper_table3, written to paths.reports/prediction; returns that folder and the flat
     metrics."""
-    table_path = Path(get(cfg, "paths.paper_table3"))
+    table_path = Path(settings.paths.paper_table3)
     if not table_path.is_file():
         raise ConfigError("paths.paper_table3", f"{table_path}: no such file")
     reported = read_reported(table_path)
-    compare_with = [str(name) for name in get(cfg, "evaluation.compare_with")]
+    compare_with = [str(name) for name in settings.evaluation.compare_with]
     for name in compare_with:
         if name not in reported.methods:
             raise ConfigError("evaluation.compare_with", f"{name!r} is not a method of {table_path} {reported.methods}")
-    dataset = get(cfg, "prediction_dataset")
-    subject = str(get(cfg, "prediction_dataset.split.test")[0])
-    motions, _ = load_store(Path(get(cfg, "paths.resampled")) / f"{dataset['name']}.npz")
-    methods = {"zero_velocity": zero_velocity, **load_predictors(cfg)}
-    results, missing = evaluate(motions, methods, list(dataset["actions"]), subject=subject)
-    out = Path(get(cfg, "paths.reports")) / "prediction"
+    dataset = settings.prediction_dataset
+    if dataset.actions is None or not isinstance(dataset.split.test, list) or not dataset.split.test:
+        raise ConfigError("prediction_dataset", "the prediction protocol needs Human3.6M's actions and a test subject "
+                                                "(split by subject)")
+    subject = str(dataset.split.test[0])
+    motions, _ = load_store(Path(settings.paths.resampled) / f"{dataset.name}.npz")
+    methods = {"zero_velocity": zero_velocity, **load_predictors(settings)}
+    results, missing = evaluate(motions, methods, list(dataset.actions), subject=subject)
+    out = Path(settings.paths.reports) / "prediction"
     md, csv_text = table3(results, missing, reported, compare_with, subject)
     note = (f"\nEuler-angle error on {subject} (Martinez et al. 2017 protocol, 8 windows per action). "
             f"Actions without both sub-sequences: {', '.join(missing) or 'none'}.\n")

@@ -1,11 +1,11 @@
 """Experiment jobs: one configuration trained, evaluated and logged to MLflow as a run nested
 under its sweep's parent run, and the Hydra callback that creates that parent. The Hydra app
-(motionrnn.experiment) only wires Hydra to these."""
+(motionrnn.pipeline.experiment) only wires Hydra to these."""
 
 from __future__ import annotations
 
-import copy
 import json
+from dataclasses import replace
 import logging
 import os
 from pathlib import Path
@@ -14,27 +14,26 @@ import numpy as np
 
 from hydra.experimental.callback import Callback
 
-from motionrnn.config import LAUNCHER_PID, get
 from motionrnn.errors import ConfigError, UserError
-from motionrnn.evaluation.ablation import REALISTIC, RESULT, SMOOTHER_METRICS
-from motionrnn.settings import SMOOTHERS, Settings, as_dict, parse
-from motionrnn.tracking import (PARENT_TAG, SWEEP_TAG, close_stale_runs, experiment_id, log_results, open_client,
+from motionrnn.pipeline.ablation import REALISTIC, RESULT, SMOOTHER_METRICS
+from motionrnn.pipeline.config import LAUNCHER_PID
+from motionrnn.pipeline.settings import SMOOTHERS, MLflow, Settings, parse
+from motionrnn.sections import parse_section
+from motionrnn.pipeline.tracking import (PARENT_TAG, SWEEP_TAG, close_stale_runs, experiment_id, log_results, open_client,
                                 process_tags, with_retries)
 
 log = logging.getLogger(__name__)
 PARENT_RUN_FILE = "mlflow_parent_run_id"  # in the sweep folder: how jobs, wherever they run, find their parent
 
 
-def job_config(cfg: dict, job_dir: Path) -> dict:
-    """``cfg`` with the job's noisy views, models and reports in ``job_dir``; the resampled store
-    and the splits stay the pipeline's, so every job of a sweep is tested on the same motions. A
-    job trains one predictor (models/predictor), so that is the one its evaluation measures."""
-    cfg = copy.deepcopy(cfg)
+def job_settings(settings: Settings, job_dir: Path) -> Settings:
+    """``settings`` with the job's noisy views, models and reports in ``job_dir``; the resampled
+    store and the splits stay the pipeline's, so every job of a sweep is tested on the same motions.
+    A job trains one predictor (models/predictor), so that is the one its evaluation measures."""
     job_dir = Path(job_dir)
-    cfg["paths"] = dict(get(cfg, "paths"), noisy=str(job_dir / "data" / "noisy"), models=str(job_dir / "models"),
-                        reports=str(job_dir / "reports"))
-    cfg["evaluation"] = dict(get(cfg, "evaluation"), predictors=["predictor"])
-    return cfg
+    paths = replace(settings.paths, noisy=str(job_dir / "data" / "noisy"), models=str(job_dir / "models"),
+                    reports=str(job_dir / "reports"))
+    return replace(settings, paths=paths, evaluation=replace(settings.evaluation, predictors=["predictor"]))
 
 
 def prepare_data(settings: Settings, task: str) -> None:
@@ -45,7 +44,7 @@ def prepare_data(settings: Settings, task: str) -> None:
     from motionrnn.data.noisy_splits import write_noisy_splits
     from motionrnn.io.store import load_store
 
-    name, paths = settings.dataset["name"], settings.paths
+    name, paths = settings.dataset.name, settings.paths
     motions, _ = load_store(Path(paths.resampled) / f"{name}.npz")
     split_file = Path(paths.splits) / f"{name}.json"
     if not split_file.is_file():
@@ -79,19 +78,18 @@ def headline_metrics(task: str, cell: str, metrics: dict[str, float]) -> dict[st
 
 def run_experiment(settings: Settings, job_dir: Path, overrides: list[str], parent_run_id: str | None = None) -> str:
     """Train, evaluate and log one job of ``settings.task`` into ``job_dir`` (``settings`` made by
-    job_config and parse); returns its MLflow run id. The run is created first, so that a job
+    job_settings); returns its MLflow run id. The run is created first, so that a job
     failing at any point is recorded as FAILED (with the error as a tag) before the error
     propagates."""
     import torch
 
-    from motionrnn.evaluation.evaluate_prediction import evaluate_predictor
-    from motionrnn.evaluation.smoothing_report import evaluate_smoother
-    from motionrnn.training import run_name, run_tags, train
+    from motionrnn.pipeline.evaluate_prediction import evaluate_predictor
+    from motionrnn.pipeline.evaluate_smoothing import evaluate_smoother
+    from motionrnn.pipeline.training import run_name, run_tags, train
 
     task = settings.task
-    mlflow_cfg = as_dict(settings.mlflow)
-    client = open_client(mlflow_cfg["tracking_uri"])
-    exp = experiment_id(client, mlflow_cfg["sweep_experiment"], mlflow_cfg)
+    client = open_client(settings.mlflow.tracking_uri)
+    exp = experiment_id(client, settings.mlflow.sweep_experiment, settings.mlflow)
     if parent_run_id is None:  # a sweep's parent has done this for its jobs
         close_stale_runs(client, exp)
     tags = {**run_tags(settings, task), SWEEP_TAG: settings.experiment.name, "role": "job",
@@ -106,7 +104,7 @@ def run_experiment(settings: Settings, job_dir: Path, overrides: list[str], pare
         reports = Path(settings.paths.reports)
         report = train(settings, task, Path(settings.paths.models) / task, reports / "train" / f"{task}.json",
                        run_id=run_id)
-        out, metrics = (evaluate_smoother if task in SMOOTHERS else evaluate_predictor)(settings.raw)
+        out, metrics = (evaluate_smoother if task in SMOOTHERS else evaluate_predictor)(settings)
         # what the job cost beside what it measured: sweeps on a time budget differ in steps
         cost = {f"{RESULT}train_steps": report["steps"], f"{RESULT}train_minutes": report["wall_s"] / 60}
         log_results(client, run_id, {**metrics, **headline_metrics(task, settings.model.cell, metrics), **cost}, out)
@@ -126,16 +124,22 @@ def _terminate(client, run_id: str, exc: BaseException) -> None:
 def record_config_error(cfg: dict, overrides: list[str], parent_run_id: str | None, exc: ConfigError) -> None:
     """A sweep job whose configuration does not parse: a FAILED run under the parent, with the
     error, so that the sweep's counts and report show it."""
-    mlflow_cfg = get(cfg, "mlflow")
-    client = open_client(get(mlflow_cfg, "tracking_uri"))
-    exp = experiment_id(client, get(mlflow_cfg, "sweep_experiment"), mlflow_cfg)
-    model = cfg.get("model") if isinstance(cfg.get("model"), dict) else {}
-    tags = {SWEEP_TAG: str(get(cfg, "experiment.name")), "role": "job", "overrides": " ".join(overrides),
-            "task": str(cfg.get("task")), "cell": str(model.get("cell")), **process_tags()}
+    mlflow = parse_section(MLflow, cfg.get("mlflow"), "mlflow")  # without it there is no store to record in
+    client = open_client(mlflow.tracking_uri)
+    exp = experiment_id(client, mlflow.sweep_experiment, mlflow)
+    tags = {SWEEP_TAG: _text(cfg, "experiment", "name"), "role": "job", "overrides": " ".join(overrides),
+            "task": _text(cfg, "task"), "cell": _text(cfg, "model", "cell"), **process_tags()}
     if parent_run_id:
         tags[PARENT_TAG] = parent_run_id
     run_id = with_retries(lambda: client.create_run(exp, tags=tags, run_name=" ".join(overrides))).info.run_id
     _terminate(client, run_id, exc)
+
+
+def _text(cfg: dict, *keys: str) -> str:
+    """A value of a configuration that did not parse, as a tag's text ('?' where it is absent)."""
+    for key in keys:
+        cfg = cfg.get(key) if isinstance(cfg, dict) else None
+    return "?" if cfg is None else str(cfg)
 
 
 def sweep_params(hydra_cfg) -> dict[str, str]:
@@ -150,13 +154,14 @@ def sweep_params(hydra_cfg) -> dict[str, str]:
 def _create_parent_run(config) -> str:
     from mlflow.entities import Param
 
-    from motionrnn.training import git_commit
+    from motionrnn.pipeline.training import git_commit
 
     from omegaconf import OmegaConf
 
-    mlflow_cfg, name = OmegaConf.to_container(config.mlflow, resolve=True), str(config.experiment.name)
-    client = open_client(mlflow_cfg["tracking_uri"])
-    exp = experiment_id(client, mlflow_cfg["sweep_experiment"], mlflow_cfg)
+    mlflow = parse_section(MLflow, OmegaConf.to_container(config.mlflow, resolve=True), "mlflow")
+    name = str(config.experiment.name)
+    client = open_client(mlflow.tracking_uri)
+    exp = experiment_id(client, mlflow.sweep_experiment, mlflow)
     close_stale_runs(client, exp)  # parents and jobs of a killed sweep
     params = sweep_params(config.hydra)
     run = with_retries(lambda: client.create_run(exp, run_name=f"sweep-{name}", tags={
@@ -226,7 +231,7 @@ def run_hydra_job(cfg) -> str | None:
     overrides = [str(o) for o in hydra_cfg.overrides.task]
     raw = OmegaConf.to_container(cfg, resolve=True)
     try:
-        settings = parse(job_config(raw, Path(hydra_cfg.runtime.output_dir)))  # before any work
+        settings = job_settings(parse(raw), Path(hydra_cfg.runtime.output_dir))  # before any work
         if settings.task is None:
             raise ConfigError("task", "missing: predictor or smoother")
     except ConfigError as exc:

@@ -1,4 +1,4 @@
-"""The Hydra app `python -m motionrnn.experiment`: one experiment (train, evaluate, log to MLflow)
+"""The Hydra app `python -m motionrnn.pipeline.experiment`: one experiment (train, evaluate, log to MLflow)
 for the composed configuration; with `-m`, a sweep of them (see conf/experiment.yaml)."""
 
 from __future__ import annotations
@@ -6,13 +6,13 @@ from __future__ import annotations
 import hydra
 from omegaconf import DictConfig
 
-from motionrnn.config import register_resolvers
-from motionrnn.sweeps import run_hydra_job
+from motionrnn.pipeline.config import register_resolvers
+from motionrnn.pipeline.sweeps import run_hydra_job
 
 register_resolvers()  # before Hydra resolves the sweep configs, in every launcher's worker too
 
 
-@hydra.main(config_path="../../conf", config_name="experiment", version_base="1.3")
+@hydra.main(config_path="../../../conf", config_name="experiment", version_base="1.3")
 def main(cfg: DictConfig) -> str:
     return run_hydra_job(cfg)
 

@@ -1,5 +1,5 @@
 """DVC stages `train_predictor`, `train_predictor_gru`, `train_smoother` and `train_smoother_online`:
-`python -m motionrnn.stages.train TASK [--name NAME] [KEY=VALUE ...]`. The model goes to
+`python -m motionrnn.pipeline.stages.train TASK [--name NAME] [KEY=VALUE ...]`. The model goes to
 paths.models/NAME and its report to reports/train/NAME.json (NAME: the task by default); each
 KEY=VALUE changes one key of params.yaml for this training only (e.g. model.cell=gru)."""
 
@@ -12,11 +12,11 @@ from pathlib import Path
 
 import torch
 
-from motionrnn.config import load_params, with_overrides
 from motionrnn.io.files import write_text
-from motionrnn.settings import TASKS, parse
-from motionrnn.stages import run_stage
-from motionrnn.training import train
+from motionrnn.pipeline.config import load_settings
+from motionrnn.pipeline.settings import TASKS
+from motionrnn.pipeline.stages import run_stage
+from motionrnn.pipeline.training import train
 
 log = logging.getLogger("motionrnn.train")
 
@@ -29,7 +29,7 @@ def main() -> None:
     parser.add_argument("--name", help="the model's folder under paths.models and its report's name (default: TASK)")
     parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="params.yaml keys changed for this run")
     args = parser.parse_intermixed_args()
-    settings = parse(with_overrides(load_params(), args.overrides))
+    settings = load_settings(overrides=args.overrides)
     name = args.name or args.task
     models = Path(settings.paths.models) / name
     report = Path(settings.paths.reports) / "train" / f"{name}.json"

@@ -8,41 +8,40 @@ finished job's offline smoother is evaluated again on the views of the pipeline'
 views of `reports/smoothing/`: what remains is the spread of the training seeds alone, beside the
 best classical method on the same views. Run by hand after the sweep and `dvc repro`:
 
-    python -m motionrnn.evaluation.seed_spread --sweep smoother_seeds --output reports/smoothing/seeds.md
+    python -m motionrnn.pipeline.seed_spread --sweep smoother_seeds --output reports/smoothing/seeds.md
 """
 
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
-from motionrnn.config import get, load_params
 from motionrnn.errors import UserError
-from motionrnn.evaluation.ablation import mean_spread, parse_overrides
 from motionrnn.evaluation.smoothing import METRICS
 from motionrnn.io.files import write_text
-from motionrnn.tracking import open_client, sweep_runs
+from motionrnn.pipeline.ablation import mean_spread, parse_overrides
+from motionrnn.pipeline.config import load_settings
+from motionrnn.pipeline.settings import Settings
+from motionrnn.pipeline.tracking import open_client, sweep_runs
 
 FORMS = {"test": "paper noise", "test_realistic": "realistic noise"}
 DEAD_VIEW = ("view_b_noise", "view_b_missing")
 
 
-def job_metrics(cfg: dict, models: Path) -> dict[str, float]:
+def job_metrics(settings: Settings, models: Path) -> dict[str, float]:
     """evaluate_smoother's flat metrics of the offline smoother in ``models`` on the views that
-    ``cfg`` names (the classical methods left out)."""
-    from motionrnn.evaluation.smoothing_report import evaluate_smoother
+    ``settings`` names (the classical methods left out)."""
+    from motionrnn.pipeline.evaluate_smoothing import evaluate_smoother
 
-    cfg = copy.deepcopy(cfg)
     if not (models / "smoother" / "best.ckpt").is_file():
         raise UserError(f"{models / 'smoother' / 'best.ckpt'}: no such checkpoint (did the job finish?)")
     with tempfile.TemporaryDirectory() as scratch:
-        cfg["paths"] = dict(get(cfg, "paths"), models=str(models), reports=scratch)
-        cfg["evaluation"] = dict(get(cfg, "evaluation"), classical=False)
-        _, metrics = evaluate_smoother(cfg)
+        _, metrics = evaluate_smoother(replace(settings, paths=replace(settings.paths, models=str(models), reports=scratch),
+                                               evaluation=replace(settings.evaluation, classical=False)))
     return metrics
 
 
@@ -51,7 +50,7 @@ def best_classical_rows(reports: Path) -> dict[str, dict[str, tuple[str, float]]
     (the pipeline's evaluation of the same views) and its value; left out where that file is
     missing or was written without the classical methods."""
     from motionrnn.evaluation.smoothing import CLASSICAL
-    from motionrnn.evaluation.smoothing_report import best_classical
+    from motionrnn.pipeline.evaluate_smoothing import best_classical
 
     out = {}
     for form, name in (("test", "metrics.json"), ("test_realistic", "metrics_realistic.json")):
@@ -90,8 +89,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--sweep", required=True, help="the seed sweep's experiment.name, e.g. smoother_seeds")
     parser.add_argument("--output", type=Path, required=True, help="the markdown report to write")
     args = parser.parse_args(argv)
-    cfg = load_params()
-    experiment, uri = get(cfg, "mlflow.sweep_experiment"), get(cfg, "mlflow.tracking_uri")
+    settings = load_settings()
+    experiment, uri = settings.mlflow.sweep_experiment, settings.mlflow.tracking_uri
     parent, runs = sweep_runs(open_client(uri), experiment, args.sweep)
     finished = [r for r in runs if r.info.status == "FINISHED" and r.data.tags.get("task") == "smoother"]
     if parent is None or not finished:
@@ -103,25 +102,26 @@ def main(argv: list[str] | None = None) -> None:
     per_seed = {}
     for run in finished:
         seed = parse_overrides(run.data.tags.get("overrides", "")).get("seed", run.info.run_id[:8])
-        per_seed[seed] = job_metrics(cfg, Path(run.data.tags["job_dir"]) / "models")
+        per_seed[seed] = job_metrics(settings, Path(run.data.tags["job_dir"]) / "models")
     per_seed = dict(sorted(per_seed.items(), key=lambda kv: (0, int(kv[0]), "") if kv[0].isdigit() else (1, 0, kv[0])))
     started = time.strftime("%Y-%m-%d %H:%M", time.localtime(parent.info.start_time / 1000))
-    test_names = json.loads((Path(get(cfg, "paths.splits")) / f"{get(cfg, 'dataset.name')}.json").read_text())["test"]
-    lines = [f"# The offline smoother over training seeds ({get(cfg, 'dataset.name')}, {len(test_names)} test motions)", "",
+    name = settings.dataset.name
+    test_names = json.loads((Path(settings.paths.splits) / f"{name}.json").read_text())["test"]
+    lines = [f"# The offline smoother over training seeds ({name}, {len(test_names)} test motions)", "",
              f"Sweep `{args.sweep}`: MLflow experiment `{experiment}`, parent run `{parent.info.run_id}` started "
              f"{started} (git {parent.data.tags.get('git_commit', 'unknown')[:10]}), "
              f"overrides `{parent.data.tags.get('overrides') or 'none'}`.", "",
              f"Each job's best checkpoint evaluated on the test views of `reports/smoothing/` (params.yaml, seed "
-             f"{get(cfg, 'seed')}): the seeds differ in the training alone (initial weights, training windows and "
+             f"{settings.seed}): the seeds differ in the training alone (initial weights, training windows and "
              "their noise draws). Best classical: the best classical method of `reports/smoothing/metrics*.json` on "
              "that metric, on the same views.", "", *spread_table(cell, per_seed, best_classical_rows(
-                 Path(get(cfg, "paths.reports"))))]
-    lines += ["", f"Written by `python -m motionrnn.evaluation.seed_spread --sweep {args.sweep}` "
+                 Path(settings.paths.reports)))]
+    lines += ["", f"Written by `python -m motionrnn.pipeline.seed_spread --sweep {args.sweep}` "
               f"({len(per_seed)} jobs)."]
     write_text(args.output, "\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":
-    from motionrnn.stages import run_stage
+    from motionrnn.pipeline.stages import run_stage
 
     run_stage(main)

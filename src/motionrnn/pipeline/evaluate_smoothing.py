@@ -8,7 +8,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from motionrnn.config import get
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.noise import synthesize_set
 from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, bias_floor, choose_parameters,
@@ -21,8 +20,8 @@ from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
 from motionrnn.io.views import load_noisy_set
 from motionrnn.models.smoother_task import SmootherTask
-from motionrnn.tracking import flat_metrics
-from motionrnn.training import SMOOTHERS
+from motionrnn.pipeline.settings import SMOOTHERS, Settings
+from motionrnn.pipeline.tracking import flat_metrics
 
 METRIC_LABELS = {"l1": "L1 (Eq. 1)", "geodesic_deg": "geodesic (deg)", "mpjpe_mm": "MPJPE (mm)",
                  "accel_error": "acceleration error (mm/frame²)"}
@@ -34,10 +33,10 @@ def load_smoother(path: Path):
     return lambda a, b: smooth_views(model, a.rotations, b.rotations, a.valid, b.valid)
 
 
-def learned_methods(cfg: dict) -> dict[str, tuple[str, object]]:
+def learned_methods(settings: Settings) -> dict[str, tuple[str, object]]:
     """The trained smoothers found under paths.models: method name -> (task, smooth function).
     The offline model is named after its cell (``lstm``), the causal one ``<cell>_online``."""
-    cell, models = get(cfg, "model.cell"), Path(get(cfg, "paths.models"))
+    cell, models = settings.model.cell, Path(settings.paths.models)
     names = {"smoother": cell, "smoother_online": f"{cell}_online"}
     return {names[task]: (task, load_smoother(models / task / "best.ckpt"))
             for task in SMOOTHERS if (models / task / "best.ckpt").is_file()}
@@ -112,44 +111,42 @@ def comparison_table(comparisons: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
+def evaluate_smoother(settings: Settings) -> tuple[Path, dict[str, float]]:
     """Every method on the whole test motions under the paper's noise (the views of
     synthesize_noise) and the realistic noise (``evaluation.realistic_noise``, drawn here with the
     same seed), classical parameters chosen on the validation and training motions (``tuning_set``)
     under the same noise, for the trained smoothers under paths.models; written to paths.reports/smoothing. Returns that folder
     and the flat metrics."""
-    dataset, seed = get(cfg, "dataset"), get(cfg, "seed")
-    realistic = NoiseConfig.from_dict(get(cfg, "evaluation.realistic_noise"), "evaluation.realistic_noise")
-    paper = NoiseConfig.from_dict(get(cfg, "noise"), "noise")
-    motions, _ = load_store(Path(get(cfg, "paths.resampled")) / f"{dataset['name']}.npz")
+    dataset, seed, search = settings.dataset, settings.seed, settings.evaluation.tuning
+    realistic, paper = settings.evaluation.realistic_noise, settings.noise
+    motions, _ = load_store(Path(settings.paths.resampled) / f"{dataset.name}.npz")
     skeletons = {m.name: m.skeleton for m in motions}
-    fps, unit_mm = motions[0].fps, float(dataset.get("unit_mm", 1.0))
-    noisy = Path(get(cfg, "paths.noisy"))
+    fps, unit_mm = motions[0].fps, dataset.unit_mm
+    noisy = Path(settings.paths.noisy)
     test, _ = load_noisy_set(noisy / "test.npz")
-    search = get(cfg, "evaluation.tuning")
     tuning = tuning_set(*(load_noisy_set(noisy / f"{split}.npz")[0] for split in ("validation", "train")),
-                        search["max_frames"])
-    learned = learned_methods(cfg)
-    out = Path(get(cfg, "paths.reports")) / "smoothing"
+                        search.max_frames)
+    learned = learned_methods(settings)
+    out = Path(settings.paths.reports) / "smoothing"
     forms = {
         "paper": ("the paper's noise", test, tuning, paper),
-        "realistic": ("realistic noise (" + ", ".join(f"{k} {v}" for k, v in get(cfg, "evaluation.realistic_noise").items()
+        "realistic": ("realistic noise (" + ", ".join(f"{k} {v}" for k, v in realistic.to_dict().items()
                                                        if v != getattr(NoiseConfig(), k)) + ")",
                       synthesize_set(test.names, test.clean, realistic, seed),
                       synthesize_set(tuning.names, tuning.clean, realistic, seed), realistic),
     }
-    text = [f"# Smoothing on the test split of {dataset['name']} ({len(test)} whole motions)\n\n"
+    text = [f"# Smoothing on the test split of {dataset.name} ({len(test)} whole motions)\n\n"
             f"Test motions: {', '.join(test.names)}.\n\n"
             f"Classical parameters are chosen on the validation motions and training motions ({len(tuning)} motions, "
-            f"at most {search['max_frames']} frames; a classical method learns nothing from them) under the same noise, separately for each metric: each column shows a method with the parameters that minimise that column's metric. The learned "
+            f"at most {search.max_frames} frames; a classical method learns nothing from them) under the same noise, separately for each metric: each column shows a method with the parameters that minimise that column's metric. The learned "
             "models are one checkpoint each (chosen on validation). Paired differences are learned minus the best "
             "classical method on that metric (the best causal one for the online model), per test motion; the "
             "interval is a 95% percentile bootstrap of their mean over motions.\n"]
     metrics, csv_rows = {}, []
     first_estimates = None
-    with_classical = bool(get(cfg, "evaluation.classical"))
+    with_classical = settings.evaluation.classical
     for key, (title, test_set, tuned_on, noise) in forms.items():
-        chosen = choose_parameters(tuned_on, fps, METRICS, skeletons, unit_mm, grid=search["grid"]) if with_classical else {}
+        chosen = choose_parameters(tuned_on, fps, METRICS, skeletons, unit_mm, grid=search.grid) if with_classical else {}
         methods = {name: (lambda a, b, f=f: f(a, b, fps)) for name, f in FIXED.items()}
         per_metric = {}
         for name, (method, _) in CLASSICAL.items() if with_classical else ():
@@ -162,7 +159,7 @@ def evaluate_smoother(cfg: dict) -> tuple[Path, dict[str, float]]:
         limits = {"bias_floor": floor}
         if with_classical:
             limits["imprecision_only"] = imprecision_only(test_set, tuned_on, noise, seed, skeletons, unit_mm, fps,
-                                                          search["grid"])
+                                                          search.grid)
         comparisons = _comparisons(rows, summary, learned, seed) if with_classical else []
         for r in rows:
             csv_rows.append({"noise": key, **r})
