@@ -265,9 +265,7 @@ stages:
     cmd: python -m motionrnn.pipeline.stages.evaluate_smoother
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/baselines/__init__.py
-      - src/motionrnn/baselines/filters.py
-      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/baselines
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/dataset_config.py
       - src/motionrnn/data/noise.py
@@ -319,12 +317,74 @@ stages:
           cache: false
       - reports/smoothing/table.md:
           cache: false
+      - reports/smoothing/parameters.json:
+          cache: false
     plots:
       - reports/smoothing/per_motion_l1.png:
           cache: false
       - reports/smoothing/l1_distribution.png:
           cache: false
       - reports/smoothing/frames.png:
+          cache: false
+
+  # Smoothing at the files' own rates: `motionrnn smooth`'s default (the self-tuning smoother)
+  # against the tuned three-line filter, the fixed-parameter RTS smoother and the learned one.
+  evaluate_rates:
+    cmd: python -m motionrnn.pipeline.stages.evaluate_rates
+    deps:
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/dataset_config.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
+      - src/motionrnn/data/resample.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
+      - src/motionrnn/evaluation/metrics.py
+      - src/motionrnn/evaluation/rates.py
+      - src/motionrnn/evaluation/smoothing.py
+      - src/motionrnn/evaluation/statistics.py
+      - src/motionrnn/geometry
+      - src/motionrnn/inference.py
+      - src/motionrnn/io
+      - src/motionrnn/models
+      - src/motionrnn/motion.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/evaluate_rates.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/evaluate_rates.py
+      - src/motionrnn/render.py
+      - src/motionrnn/sections.py
+      - data/ingested
+      - data/splits
+      - models/smoother
+      - reports/smoothing/parameters.json
+    params:
+      - seed
+      - noise
+      - evaluation.rates
+      - evaluation.realistic_noise
+      - dataset
+      - prediction_dataset
+      - extra_datasets
+      - model.cell
+      - paths.ingested
+      - paths.splits
+      - paths.models
+      - paths.reports
+    metrics:
+      - reports/smoothing_rates/metrics.json:
+          cache: false
+    outs:
+      - reports/smoothing_rates/table.md:
+          cache: false
+      - reports/smoothing_rates/per_motion.csv:
+          cache: false
+    plots:
+      - reports/smoothing_rates/rate_sweep.png:
           cache: false
 
   # The standard smoother ablation (conf/sweep/noise_cell.yaml: noise level x LSTM/GRU), run by
@@ -337,9 +397,7 @@ stages:
       && python -m motionrnn.pipeline.stages.ablation --sweep noise_cell
     deps:
       - src/motionrnn/__init__.py
-      - src/motionrnn/baselines/__init__.py
-      - src/motionrnn/baselines/filters.py
-      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/baselines
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py

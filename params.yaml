@@ -94,6 +94,17 @@ evaluation:
   tuning:
     max_frames: 20000
     grid: full
+  rates:
+    fps:
+    - 24
+    - 30
+    - 60
+    - 120
+    datasets:
+    - cmu_bvh
+    - h36m
+    max_frames: 20000
+    chunk_seconds: 4
   predictors:
   - predictor
   - predictor_gru

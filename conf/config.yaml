@@ -99,6 +99,12 @@ evaluation:
     max_frames: 20000      # validation motions, then training motions, up to this many frames: every grid
                            #   point runs on each (the 5 CMU validation motions alone chose worse parameters)
     grid: full             # full | small: each parameter's middle value only (smoke runs)
+  rates:                   # smoothing at the files' own rates (reports/smoothing_rates, the evaluate_rates stage)
+    fps: [24, 30, 60, 120] # the smoother's dataset resampled to each rate (CMU iclone's own: 60)
+    datasets: [cmu_bvh, h36m]  # other shared skeletons, each at its own rate (31 joints at 120 fps, 32 at 50)
+    max_frames: 20000      # test frames per cell, and validation frames (whole motions, in the split's order)
+    chunk_seconds: 4       # a dataset without a split (one long take) is cut into chunks, alternately
+                           #   validation and test
   predictors: [predictor, predictor_gru]  # folders under paths.models whose best.ckpt is a measured row of
                                          #   reports/prediction, named by its cell (add each to the stage's deps)
   compare_with: [Our model, QuaterNet]  # rows of paths.paper_table3 each measured row counts its

@@ -98,24 +98,51 @@ def test_classical_smoothing_needs_no_model_and_takes_any_skeleton_and_frame_rat
         out = tmp_path / f"classical{len(flags)}.bvh"
         main(["smooth", str(files["a"]), str(files["b"]), "-o", str(out), "--classical", *flags])
         printed = capsys.readouterr().out
-        assert "150 frames at 50 fps" in printed and ("Kalman filter" if flags else "RTS smoother") in printed
+        assert "150 frames at 50 fps" in printed and "self-tuning smoother on every joint" in printed
+        assert ("causally" if flags else "offline") in printed
         smoothed = read_bvh(out)
         assert smoothed.skeleton.same_topology(a.skeleton) and smoothed.fps == 50 and smoothed.num_frames == 150
         errors[len(flags)] = position_error(smoothed, truth)
         assert errors[len(flags)] < 0.85 * min(position_error(a, truth), position_error(b, truth))
         twist = np.abs(np.sum(smoothed.rotations[:, 2] * a.rotations[:, 2], -1))
         assert not np.allclose(twist, 1.0, atol=1e-6)  # every joint is smoothed, "twist" (no model's) too
-    assert errors[0] < errors[1]  # the RTS smoother reads the future too
-    # online is causal: the first 100 frames do not depend on the 50 after them
-    short = tmp_path / "a_short.bvh"
-    write_bvh(a.take(slice(100)), short)
-    main(["smooth", str(short), str(files["b"]), "-o", str(tmp_path / "short.bvh"), "--classical", "--online"])
-    assert np.allclose(read_bvh(tmp_path / "short.bvh").rotations, read_bvh(tmp_path / "classical1.bvh").rotations[:100],
-                       atol=1e-5)
+    assert errors[0] < errors[1]  # offline, the smoother reads the future too
+    # (that online frames after its fitting span depend on no later frame: tests/test_self_tuning.py)
     with pytest.raises(SystemExit) as exit_info:
         main(["smooth", str(files["a"]), str(files["b"]), "-o", str(tmp_path / "x.bvh"), "--classical",
               "--checkpoint", str(files["ckpt"])])
-    assert exit_info.value.code == 2 and "leave out --checkpoint" in capsys.readouterr().err
+    assert exit_info.value.code == 2 and "leave out --learned and --checkpoint" in capsys.readouterr().err
+
+
+def test_smooth_with_no_options_is_the_self_tuning_smoother_and_reports_what_it_did(files, tmp_path, capsys):
+    import json
+
+    default, explicit = tmp_path / "default.bvh", tmp_path / "classical.bvh"
+    main(["smooth", str(files["a"]), str(files["b"]), "-o", str(default), "--report", str(tmp_path / "r.json")])
+    line = capsys.readouterr().out
+    main(["smooth", str(files["a"]), str(files["b"]), "-o", str(explicit), "--classical"])
+    assert read_bvh(default).rotations.tobytes() == read_bvh(explicit).rotations.tobytes()
+    assert line.count("\n") == 1 and "self-tuning smoother" in line and "deg" in line and "Hz" in line
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["method"] == "self-tuning" and report["checkpoint"] is None
+    assert [row["joint"] for row in report["self_tuning"]] == list(read_bvh(files["a"]).skeleton.names)
+    assert all(row["views"] == "both" and row["noise_deg"] > 0 and row["cutoff_hz"] > 0 for row in report["self_tuning"])
+
+
+def test_one_recording_is_smoothed_alone(files, tmp_path, capsys):
+    truth, a = read_bvh(files["truth"]), read_bvh(files["a"])
+    main(["smooth", str(files["a"]), "-o", str(tmp_path / "one.bvh")])
+    assert "from view A alone" in capsys.readouterr().out
+    # one view keeps its bias (only a second view shows it): the gain is its imprecision alone
+    assert position_error(read_bvh(tmp_path / "one.bvh"), truth) < 0.95 * position_error(a, truth)
+
+
+def test_a_model_of_another_skeleton_falls_back_to_the_self_tuning_smoother_with_a_note(files, tmp_path, capsys):
+    other = smoother_checkpoint(tmp_path / "o.ckpt", ["root", "spine", "head", "arm", "finger"])
+    main(["smooth", str(files["a"]), str(files["b"]), "-o", str(tmp_path / "s.bvh"), "--checkpoint", str(other)])
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and "note:" in captured.err and "1 of its 5 joints" in captured.err
+    assert "self-tuning smoother on every joint" in captured.out
 
 
 def test_a_model_of_every_joint_needs_no_classical_estimate(files, tmp_path, monkeypatch):

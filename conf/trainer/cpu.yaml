@@ -20,8 +20,5 @@ trainer:
   val_every_n_epochs: 34       # validate about every 100 steps
   val_stride: 20
   early_stopping_patience: 30  # validations; the step budget normally ends the run
-  accelerator: cpu
-  devices: 1
-  strategy: auto
   threads: 2
   log_every_n_steps: 10

@@ -14,8 +14,6 @@ trainer:
   val_stride: 10
   early_stopping_patience: 20  # validations without improvement
   accelerator: auto
-  devices: 1
-  strategy: auto
   threads: 2
   num_workers: 4               # draw the training noise beside the GPU
   deterministic: false         # cuDNN's fastest kernels

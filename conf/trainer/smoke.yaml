@@ -13,9 +13,6 @@ trainer:
   val_every_n_epochs: 1
   val_stride: 50
   early_stopping_patience: 10
-  accelerator: cpu
-  devices: 1
-  strategy: auto
   threads: 1
   log_every_n_steps: 1
 optim:
@@ -24,3 +21,7 @@ evaluation:
   tuning:                      # one grid point per classical method, on a few motions
     max_frames: 1000
     grid: small
+  rates:                       # one rate and the predictor's dataset, a few motions
+    fps: [30]
+    datasets: [h36m]
+    max_frames: 1000

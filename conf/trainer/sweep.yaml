@@ -17,8 +17,5 @@ trainer:
   val_every_n_epochs: 34       # validate about every 100 steps
   val_stride: 20
   early_stopping_patience: 10  # validations
-  accelerator: cpu
-  devices: 1
-  strategy: auto
   threads: 1                   # two parallel jobs share the two cores
   log_every_n_steps: 20

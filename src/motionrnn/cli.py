@@ -35,33 +35,62 @@ def _inspect(args: argparse.Namespace) -> None:
 
 
 def _smooth(args: argparse.Namespace) -> None:
+    import json
+
     from motionrnn import inference
     from motionrnn.io import read_motion
     from motionrnn.io.bvh import write_bvh
+    from motionrnn.io.files import write_text
 
-    mode = "online, frame by frame (latency 1 frame)" if args.online else "offline"
-    if args.classical:
-        if args.checkpoint:
-            raise UserError("--classical smooths without a model: leave out --checkpoint")
-        out = check_output(args.output, (".bvh",), (args.view_a, args.view_b))
-        result = inference.smooth_motions_classical(read_motion(args.view_a), read_motion(args.view_b), args.online)
-        name, params = ("the Kalman filter", inference.CLASSICAL_ONLINE) if args.online else \
-            ("the RTS smoother", inference.CLASSICAL_OFFLINE)
-        tuned = ", ".join(f"{k} {v:g}" for k, v in params.items())
-        smoother = f"{name} ({tuned}, tuned at {inference.CLASSICAL_FPS:g} fps) smoothed every joint of"
-        rate = result.motion.fps
-        mode = "causally (each frame from the frames up to it)" if args.online else mode
-    else:
-        checkpoint = args.checkpoint or (ONLINE_SMOOTHER if args.online else OFFLINE_SMOOTHER)
-        out = check_output(args.output, (".bvh",), (args.view_a, args.view_b, checkpoint))
+    learned = args.learned or args.checkpoint is not None
+    if args.classical and learned:
+        raise UserError("--classical smooths without a model: leave out --learned and --checkpoint")
+    views = (args.view_a,) if args.view_b is None else (args.view_a, args.view_b)
+    checkpoint = args.checkpoint or (ONLINE_SMOOTHER if args.online else OFFLINE_SMOOTHER)
+    out = check_output(args.output, (".bvh",), views + ((checkpoint,) if learned else ()))
+    if args.report is not None:
+        check_output(args.report, (".json",), views + (args.output,))
+    view_a, view_b = read_motion(args.view_a), None if args.view_b is None else read_motion(args.view_b)
+    note = None
+    if learned:
         trained = inference.load_checkpoint(checkpoint, "smoother")
-        result = inference.smooth_motions(trained, read_motion(args.view_a), read_motion(args.view_b), args.online,
-                                          progress=sys.stderr.isatty())
-        smoother, rate = "the model smoothed", trained.fps
+        note = _no_model_note(trained, view_a, view_b)
+    if learned and note is None:
+        result = inference.smooth_motions(trained, view_a, view_b, args.online, progress=sys.stderr.isatty())
+        what = f"the learned smoother ({checkpoint}, at its {trained.fps:g} fps) on its {len(trained.joint_names)} joints"
+        if result.noise is not None:
+            what += f", the self-tuning smoother on the other {len(result.noise_joints)}"
+    else:
+        result = inference.smooth_motions_classical(view_a, view_b, args.online)
+        what = "the self-tuning smoother on every joint, " + ("from view A alone" if view_b is None else "both views")
     write_bvh(result.motion, out)
-    speed = result.model_frames / max(result.model_seconds, 1e-9)
-    print(f"{out}: {result.motion.num_frames} frames at {result.motion.fps:g} fps; {smoother} "
-          f"{result.model_frames} frames at {rate:g} fps {mode}: {speed:.0f} frames/s")
+    mode = "causally (each frame from the frames up to it)" if args.online else "offline"
+    noise = f" ({inference.noise_summary(result.noise)})" if result.noise is not None else ""
+    if note:
+        print(f"motionrnn: note: {note}", file=sys.stderr)
+    print(f"{out}: {result.motion.num_frames} frames at {result.motion.fps:g} fps; {what}{noise}, {mode}: "
+          f"{result.model_frames / max(result.model_seconds, 1e-9):.0f} frames/s")
+    if args.report is not None:
+        details = {"output": str(out), "views": list(views), "frames": result.motion.num_frames,
+                   "fps": result.motion.fps, "method": result.method, "online": args.online, "note": note,
+                   "checkpoint": str(checkpoint) if result.method == "learned" else None,
+                   "seconds": round(result.model_seconds, 4),
+                   "self_tuning": None if result.noise is None else
+                   inference.noise_details(result.noise, result.noise_joints)}
+        write_text(args.report, json.dumps(details, indent=2) + "\n")
+
+
+def _no_model_note(trained, view_a, view_b) -> str | None:
+    """Why the learned smoother cannot smooth these recordings (then the self-tuning one does),
+    or None when it can."""
+    missing = [n for n in trained.joint_names if n not in view_a.skeleton.names]
+    if missing:
+        return (f"{trained.path} was trained on another skeleton ({len(missing)} of its {len(trained.joint_names)} "
+                f"joints are not in {view_a.metadata.get('source', view_a.name)}): the self-tuning smoother smooths "
+                "every joint")
+    if view_b is None:
+        return "the learned smoother fuses two recordings: with one, the self-tuning smoother smooths every joint"
+    return None
 
 
 def _predict(args: argparse.Namespace) -> None:
@@ -116,7 +145,7 @@ def _score(args: argparse.Namespace) -> None:
     print(json.dumps(result, indent=2) if args.json else format_score(result))
 
 
-# The pipeline's two smoothers (dvc.yaml: train_smoother, train_smoother_online).
+# The pipeline's two smoothers (dvc.yaml: train@smoother, train@smoother_online).
 OFFLINE_SMOOTHER, ONLINE_SMOOTHER = "models/smoother/best.ckpt", "models/smoother_online/best.ckpt"
 
 # Bounds of the options that size the work: beyond them a command runs for hours or fills memory.
@@ -161,16 +190,23 @@ def build_parser() -> argparse.ArgumentParser:
     inspect.add_argument("--joints", action="store_true", help="also list the joints and their parents")
     inspect.set_defaults(func=_inspect)
 
-    smooth = sub.add_parser("smooth", help="fuse two recordings of one performance into one smooth BVH")
+    smooth = sub.add_parser("smooth", help="smooth one or two recordings of one performance into one BVH")
     smooth.add_argument("view_a", help="first recording (.bvh); its hierarchy and frame rate are kept")
-    smooth.add_argument("view_b", help="second recording, on the same skeleton")
+    smooth.add_argument("view_b", nargs="?", help="second recording, on the same skeleton (optional: one recording "
+                                                  "is smoothed alone)")
     smooth.add_argument("-o", "--output", required=True, help="the smoothed .bvh to write")
-    smooth.add_argument("--checkpoint", help=f"trained smoother (default: the offline model {OFFLINE_SMOOTHER}, "
-                                             f"or with --online the causal one {ONLINE_SMOOTHER})")
-    smooth.add_argument("--online", action="store_true", help="frame by frame with carried state, as a live capture")
+    smooth.add_argument("--online", action="store_true",
+                        help="causal: each frame from the frames up to it, as a live capture")
     smooth.add_argument("--classical", action="store_true",
-                        help="no trained model: the robust Kalman smoother of both views on every joint, for any "
-                             "skeleton and frame rate (RTS offline, the causal filter with --online)")
+                        help="the self-tuning smoother (the default): its noise levels estimated from the recordings, "
+                             "per joint, at their own frame rate; any skeleton")
+    smooth.add_argument("--learned", action="store_true",
+                        help=f"the pipeline's trained smoother ({OFFLINE_SMOOTHER}, or with --online {ONLINE_SMOOTHER}) "
+                             "on its joints; the self-tuning smoother for the others, or for every joint when the "
+                             "file lacks the model's joints")
+    smooth.add_argument("--checkpoint", help="a trained smoother to use instead (implies --learned)")
+    smooth.add_argument("--report", help="also write what was done to this .json: method, model, per joint the "
+                                         "estimated noise levels")
     smooth.set_defaults(func=_smooth)
 
     predict = sub.add_parser("predict", help="continue a motion with the trained predictor")

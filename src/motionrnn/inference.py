@@ -9,6 +9,7 @@ back and embedded into the input hierarchy (motion.embed_joints).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import pickle
 import time
@@ -21,6 +22,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from motionrnn.baselines.self_tuning import NoiseReport
 from motionrnn.data.resample import resample, sample_frames
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.geometry.quaternion import qnormalize
@@ -147,13 +149,18 @@ def _smooth_online(model, view_a, view_b, valid_a, valid_b, progress: bool) -> n
 @dataclass
 class Smoothed:
     motion: Motion         # the input hierarchy at the input frame rate
-    model_frames: int      # frames the model processed, at its own rate
-    model_seconds: float   # time spent in the model
+    model_frames: int      # frames the smoother processed, at its own rate
+    model_seconds: float   # time spent smoothing
+    method: str            # what smoothed the joints: "self-tuning" or "learned"
+    noise: NoiseReport | None = None  # the self-tuning smoother's estimates, of the joints it smoothed
+    noise_joints: list[str] | None = None  # ... their names
 
 
-def _paired(view_a: Motion, view_b: Motion) -> tuple[Motion, Motion]:
+def _paired(view_a: Motion, view_b: Motion | None) -> tuple[Motion, Motion | None]:
     """Two recordings of one performance on one skeleton, frame for frame: view B resampled to
-    A's rate when they differ, the longer one trimmed."""
+    A's rate when they differ, the longer one trimmed. No view B: view A alone."""
+    if view_b is None:
+        return view_a, None
     check_same_skeleton(view_a, view_b)
     if view_b.fps != view_a.fps:
         view_b = resample(view_b, view_a.fps)
@@ -164,10 +171,10 @@ def _paired(view_a: Motion, view_b: Motion) -> tuple[Motion, Motion]:
     return view_a.take(slice(frames)), view_b.take(slice(frames))
 
 
-def _merged(view_a: Motion, view_b: Motion, smoothed: Motion, rest: Motion) -> Motion:
+def _merged(view_a: Motion, view_b: Motion | None, smoothed: Motion, rest: Motion) -> Motion:
     """``smoothed``'s joints embedded into ``rest`` (on view A's hierarchy and frames: the rotations
-    of the other joints), the root position the views' mean."""
-    root = (view_a.root_positions + view_b.root_positions) / 2
+    of the other joints), the root position the views' mean (view A's when it is alone)."""
+    root = view_a.root_positions if view_b is None else (view_a.root_positions + view_b.root_positions) / 2
     merged = embed_joints(view_a.with_frames(rest.rotations, root, view_a.fps), smoothed)
     merged.name = f"{view_a.name}_smoothed"
     return merged
@@ -176,7 +183,8 @@ def _merged(view_a: Motion, view_b: Motion, smoothed: Motion, rest: Motion) -> M
 def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: bool = False,
                    progress: bool = False) -> Smoothed:
     """Smooth two recordings of one performance into one motion on view A's hierarchy and frame
-    rate. Joints the model does not see get the classical estimate of both views
+    rate with a trained model (at its frame rate: the input is resampled to it and the estimate
+    back). Joints the model does not see get the self-tuning estimate of both views
     (``classical_estimate``, causal when ``online``); the root position is the mean of the views'.
     View B is resampled to A's rate when they differ; the longer view is trimmed."""
     view_a, view_b = _paired(view_a, view_b)
@@ -187,44 +195,64 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
     seconds = time.perf_counter() - started
     at_model_rate = part_a.with_frames(qnormalize(estimate), part_a.root_positions, trained.fps)
     at_input_rate = sample_frames(at_model_rate, np.arange(view_a.num_frames) * trained.fps / view_a.fps, view_a.fps)
-    # fingers, face, twist bones: the classical estimate, not view A's noise (none left: nothing to do)
-    unseen = set(view_a.skeleton.names) - set(trained.joint_names)
-    rest = classical_estimate(view_a, view_b, online) if unseen else view_a
-    return Smoothed(_merged(view_a, view_b, at_input_rate, rest), part_a.num_frames, seconds)
+    # fingers, face, twist bones: the self-tuning estimate, not view A's noise (none left: nothing to do)
+    unseen = [n for n in view_a.skeleton.names if n not in trained.joint_names]
+    rest, noise = classical_estimate(view_a, view_b, online) if unseen else (view_a, None)
+    if noise is not None:  # the report covers the joints it smoothed for the output
+        noise = noise_of_joints(noise, [view_a.skeleton.names.index(n) for n in unseen])
+    return Smoothed(_merged(view_a, view_b, at_input_rate, rest), part_a.num_frames, seconds, "learned", noise,
+                    unseen if unseen else None)
 
 
-# `motionrnn smooth --classical`, and the joints a model does not see: the robust two-view Kalman
-# filter with the parameters that the evaluation chose for L1 under the realistic noise (unit
-# quaternions, as a BVH file holds) on CMU at 25 fps (reports/smoothing/table.md).
-CLASSICAL_OFFLINE = {"q": 100.0, "r": 0.005, "gate": 3.0}  # kalman_rts
-CLASSICAL_ONLINE = {"q": 100.0, "r": 0.02, "gate": 3.0}    # kalman_forward
-CLASSICAL_FPS = 25.0
+def classical_estimate(view_a: Motion, view_b: Motion | None, online: bool = False) -> tuple[Motion, NoiseReport]:
+    """Every joint of one or two recordings of one performance (same skeleton, frames and rate)
+    smoothed by the self-tuning smoother (baselines.self_tuning: its noise levels estimated from
+    these recordings, per joint, at their own frame rate; RTS offline, the causal filter when
+    ``online``); with view A alone, from that view (the one-view estimates). Returns the
+    estimate on view A's hierarchy and the estimated noise levels."""
+    from motionrnn.baselines.self_tuning import self_tuning_smooth
+
+    part_a = canonicalize(view_a)
+    present = view_b is not None
+    rotations_b = canonicalize(view_b).rotations if present else np.zeros_like(part_a.rotations)
+    valid_a = np.ones(view_a.num_frames, dtype=bool)
+    estimate, noise = self_tuning_smooth(part_a.rotations, rotations_b, valid_a, valid_a & present, view_a.fps, online)
+    return part_a.with_frames(estimate, part_a.root_positions, view_a.fps), noise
 
 
-def classical_estimate(view_a: Motion, view_b: Motion, online: bool = False) -> Motion:
-    """Every joint of two recordings of one performance (same skeleton, frames and rate) smoothed
-    by the RTS smoother of both views, or by the causal Kalman filter when ``online``
-    (baselines.kalman), at their own frame rate. q is per second cubed, and r is scaled by
-    sqrt(fps / CLASSICAL_FPS) so that the noise per second is the one tuned: the filter behaves
-    in time as it does at 25 fps while reading every frame."""
-    from motionrnn.baselines.kalman import kalman_forward, kalman_rts
-
-    part_a, part_b = canonicalize(view_a), canonicalize(view_b)
-    valid = np.ones(view_a.num_frames, dtype=bool)
-    method, params = (kalman_forward, CLASSICAL_ONLINE) if online else (kalman_rts, CLASSICAL_OFFLINE)
-    params = dict(params, r=params["r"] * np.sqrt(view_a.fps / CLASSICAL_FPS))
-    estimate = method(part_a.rotations, part_b.rotations, valid, valid, view_a.fps, **params)
-    return part_a.with_frames(qnormalize(estimate), part_a.root_positions, view_a.fps)
+def noise_of_joints(noise: NoiseReport, joints: list[int]) -> NoiseReport:
+    """The estimates of some joints of a NoiseReport."""
+    return dataclasses.replace(noise, views=tuple(noise.views[j] for j in joints), r=noise.r[joints], q=noise.q[joints],
+                               cutoff_hz=noise.cutoff_hz[joints], gated=noise.gated[:, joints],
+                               manoeuvres=noise.manoeuvres[joints], restarts=noise.restarts[joints])
 
 
-def smooth_motions_classical(view_a: Motion, view_b: Motion, online: bool = False) -> Smoothed:
-    """Smooth two recordings with no trained model: every joint of any skeleton, at the files' own
-    frame rate (``classical_estimate``). The root position is the mean of the views'."""
+def noise_summary(noise: NoiseReport) -> str:
+    """The estimated noise levels in a few words, for the command's one line."""
+    degrees = np.degrees(2 * noise.r)
+    gated = 100 * float(noise.gated.mean())
+    return (f"noise {degrees.min():.2g}-{degrees.max():.2g} deg, cut-off {noise.cutoff_hz.min():.2g}-"
+            f"{noise.cutoff_hz.max():.2g} Hz, {gated:.2g}% of measurements gated out")
+
+
+def noise_details(noise: NoiseReport, names: list[str]) -> list[dict]:
+    """Per joint, what the self-tuning smoother estimated (the --report file's rows)."""
+    return [{"joint": name, "views": noise.views[j], "noise_deg": round(float(np.degrees(2 * noise.r[j])), 5),
+             "r": float(noise.r[j]), "q_per_s3": float(noise.q[j]), "cutoff_hz": round(float(noise.cutoff_hz[j]), 4),
+             "gated_a": round(float(noise.gated[0, j]), 5), "gated_b": round(float(noise.gated[1, j]), 5),
+             "manoeuvres": round(float(noise.manoeuvres[j]), 5), "restarts": round(float(noise.restarts[j]), 5)}
+            for j, name in enumerate(names)]
+
+
+def smooth_motions_classical(view_a: Motion, view_b: Motion | None, online: bool = False) -> Smoothed:
+    """Smooth one or two recordings with no trained model: every joint of any skeleton, at the
+    files' own frame rate (``classical_estimate``). The root position is the mean of the views'."""
     view_a, view_b = _paired(view_a, view_b)
     started = time.perf_counter()
-    smoothed = classical_estimate(view_a, view_b, online)
+    smoothed, noise = classical_estimate(view_a, view_b, online)
     seconds = time.perf_counter() - started
-    return Smoothed(_merged(view_a, view_b, smoothed, smoothed), view_a.num_frames, seconds)
+    return Smoothed(_merged(view_a, view_b, smoothed, smoothed), view_a.num_frames, seconds, "self-tuning", noise,
+                    list(view_a.skeleton.names))
 
 
 @torch.no_grad()

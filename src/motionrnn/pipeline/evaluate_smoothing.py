@@ -142,7 +142,7 @@ def evaluate_smoother(settings: Settings) -> tuple[Path, dict[str, float]]:
             "models are one checkpoint each (chosen on validation). Paired differences are learned minus the best "
             "classical method on that metric (the best causal one for the online model), per test motion; the "
             "interval is a 95% percentile bootstrap of their mean over motions.\n"]
-    metrics, csv_rows = {}, []
+    metrics, csv_rows, parameters = {}, [], {}
     first_estimates = None
     with_classical = settings.evaluation.classical
     for key, (title, test_set, tuned_on, noise) in forms.items():
@@ -165,6 +165,7 @@ def evaluate_smoother(settings: Settings) -> tuple[Path, dict[str, float]]:
             csv_rows.append({"noise": key, **r})
         write_text(out / f"metrics_{key}.json" if key != "paper" else out / "metrics.json",
                    json.dumps({"methods": summary, **limits, "comparisons": _by_model(comparisons)}, indent=2) + "\n")
+        parameters[key] = chosen
         text += [f"\n## {title}\n\n", summary_table(summary, list(learned)), "\n", floor_line(floor)]
         if with_classical:
             text += ["\n", imprecision_line(limits["imprecision_only"]), "\n", comparison_table(comparisons),
@@ -177,6 +178,8 @@ def evaluate_smoother(settings: Settings) -> tuple[Path, dict[str, float]]:
 
     limitation = {name: dead_view_limitation(test, smooth, seed, name) for name, (_, smooth) in learned.items()}
     write_text(out / "limitation.json", json.dumps(limitation, indent=2) + "\n")
+    # what the classical methods were tuned to, per noise form and metric: what other stages read
+    write_text(out / "parameters.json", json.dumps(parameters, indent=2) + "\n")
     write_text(out / "per_motion.csv", rows_csv(csv_rows))
     text += ["\n## One view dead (the paper's stated limitation), paper noise\n\n",
              "| model | case | view A L1 | smoother L1 | ratio |\n|---|---|---|---|---|\n"]

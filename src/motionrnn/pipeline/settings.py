@@ -119,9 +119,18 @@ class Tuning:
 
 
 @dataclass(frozen=True)
+class Rates:
+    fps: list              # the smoother's dataset resampled to each (its own rate among them)
+    datasets: list         # other configured datasets, each at its own rate
+    max_frames: int = positive()       # test frames per cell (and validation frames), whole motions
+    chunk_seconds: float = positive()  # a dataset without a split: its takes cut into chunks
+
+
+@dataclass(frozen=True)
 class Evaluation:
     classical: bool
     tuning: Tuning
+    rates: Rates
     realistic_noise: NoiseConfig
     predictors: list
     compare_with: list

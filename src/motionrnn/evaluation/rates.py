@@ -1,0 +1,116 @@
+"""Smoothing at the files' own frame rates: what `motionrnn smooth` gives a user, beside the
+paper's 25 fps protocol. Each cell is a dataset at one frame rate; its motions become two
+recordings as files hold them (unit quaternions, every frame: a dropped frame holds the last
+pose), and every method smooths them at that rate:
+
+- ``three_line``: per view a 3-frame median, the sign-aligned mean of the views, Savitzky-Golay,
+  its window and order chosen per cell on the validation motions, for each metric separately;
+- ``fixed_rts``: the RTS smoother with fixed parameters (those the 25 fps evaluation chose for L1
+  under the realistic noise; r scaled by sqrt(fps / 25)), what `--classical` was;
+- ``self_tuning``: the self-tuning smoother (baselines.self_tuning), `motionrnn smooth`'s default;
+- learned models, where the cell's skeleton is theirs (the pipeline's driver adds them: a
+  Method of the same form, pipeline/evaluate_rates.py).
+
+Pure library code: the driver reads the files and writes the report."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from motionrnn.baselines import filters, kalman
+from motionrnn.baselines.self_tuning import self_tuning_smooth
+from motionrnn.data.noise import synthesize_set
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.evaluation.metrics import motion_metrics
+from motionrnn.evaluation.smoothing import METRICS
+from motionrnn.geometry.quaternion import qnormalize
+from motionrnn.motion import Skeleton
+
+# The three-line filter's Savitzky-Golay grid; windows longer than a motion leave it unfiltered.
+SAVGOL_WINDOWS = (5, 7, 9, 11, 15, 21, 31, 45, 61)
+SAVGOL_ORDERS = (2, 3)
+FIXED_FPS = 25.0  # the rate the fixed parameters were chosen at
+
+
+@dataclass
+class Recordings:
+    """A cell's motions as two recordings each: names, clean rotations (T, J, 4), the views
+    (T, J, 4) as files hold them, and which view is present at all."""
+
+    names: list[str]
+    clean: list[np.ndarray]
+    views: list[tuple[np.ndarray, np.ndarray]]
+    present: list[tuple[bool, bool]]
+
+
+def as_file(rotations: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, bool]:
+    """A noisy view as a BVH file holds it: unit quaternions at every frame, a frame the view
+    lacks holding the previous one (the first ones the first held frame). (rotations, present):
+    a view without any frame is absent."""
+    held = np.flatnonzero(valid)
+    if held.size == 0:
+        return np.zeros_like(rotations), False
+    source = held[np.clip(np.searchsorted(held, np.arange(len(valid)), side="right") - 1, 0, None)]
+    return qnormalize(rotations[source]), True
+
+
+def recordings(names: list[str], clean: list[np.ndarray], noise: NoiseConfig, seed: int) -> Recordings:
+    """Two recordings of every motion, drawn as the pipeline draws views (seed and name)."""
+    noisy = synthesize_set(names, clean, noise, seed)
+    views, present = [], []
+    for a, b in noisy.views:
+        (ra, pa), (rb, pb) = as_file(a.rotations, a.valid), as_file(b.rotations, b.valid)
+        views.append((ra, rb))
+        present.append((pa, pb))
+    return Recordings(list(names), list(clean), views, present)
+
+
+# A method maps (view A, view B, present A, present B, fps, skeleton) to an estimate (T, J, 4).
+Method = Callable[[np.ndarray, np.ndarray, bool, bool, float, Skeleton], np.ndarray]
+
+
+def _flags(view: np.ndarray, present: bool) -> np.ndarray:
+    return np.full(len(view), present)
+
+
+def three_line(window: int, order: int) -> Method:
+    def run(a, b, present_a, present_b, fps, skeleton):
+        fused = filters.fuse(filters.median(a, 3), filters.median(b, 3), _flags(a, present_a), _flags(b, present_b))
+        return filters.savgol(fused, window, order) if window > order else fused
+    return run
+
+
+def fixed_rts(params: dict) -> Method:
+    def run(a, b, present_a, present_b, fps, skeleton):
+        scaled = dict(params, r=params["r"] * np.sqrt(fps / FIXED_FPS))
+        return kalman.kalman_rts(a, b, _flags(a, present_a), _flags(b, present_b), fps, **scaled)
+    return run
+
+
+def self_tuning(a, b, present_a, present_b, fps, skeleton):
+    return self_tuning_smooth(a, b, _flags(a, present_a), _flags(b, present_b), fps)[0]
+
+
+def score(data: Recordings, method: Method, fps: float, skeletons: dict, unit_mm: float, name: str) -> list[dict]:
+    """Rows (motion, method, the four metrics) of ``method`` on every motion of ``data``."""
+    rows = []
+    for motion, clean, (a, b), (pa, pb) in zip(data.names, data.clean, data.views, data.present):
+        estimate = method(a, b, pa, pb, fps, skeletons[motion])
+        rows.append({"motion": motion, "method": name, **motion_metrics(estimate, clean, skeletons[motion], unit_mm)})
+    return rows
+
+
+def tune_three_line(validation: Recordings, fps: float, skeletons: dict, unit_mm: float) -> dict[str, tuple[int, int]]:
+    """Per metric the (window, order) of the three-line filter with the lowest mean on the
+    validation recordings."""
+    longest = max(len(c) for c in validation.clean)
+    grid = [(w, o) for w, o in itertools.product(SAVGOL_WINDOWS, SAVGOL_ORDERS) if w <= longest]
+    means = {}
+    for window, order in grid:
+        rows = score(validation, three_line(window, order), fps, skeletons, unit_mm, "three_line")
+        means[(window, order)] = {m: np.nanmean([r[m] for r in rows]) for m in METRICS}
+    return {m: min(grid, key=lambda point: means[point][m]) for m in METRICS}

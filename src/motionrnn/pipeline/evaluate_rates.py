@@ -1,0 +1,244 @@
+"""The evaluate_rates stage's work: smoothing at the files' own frame rates (evaluation/rates.py)
+on every cell the configuration names (the smoother's dataset at each rate of
+``evaluation.rates.fps``; the datasets of ``evaluation.rates.datasets`` at their own rates),
+under the paper's noise and the realistic one; `motionrnn smooth`'s default (the self-tuning
+smoother) against the best of the tuned three-line filter and the fixed-parameter RTS smoother
+per cell and metric, with paired bootstrap intervals over the cell's test motions."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from motionrnn.data.resample import resample, sample_frames
+from motionrnn.errors import UserError
+from motionrnn.evaluation import rates
+from motionrnn.evaluation.smoothing import METRICS, rows_csv, summarize
+from motionrnn.evaluation.statistics import paired_comparison
+from motionrnn.geometry.quaternion import qnormalize
+from motionrnn.io.files import atomic_output, write_text
+from motionrnn.io.store import load_store
+from motionrnn.motion import Motion
+from motionrnn.data.dataset_config import DatasetConfig
+from motionrnn.pipeline.settings import Settings
+
+BASELINES = ("three_line", "fixed_rts")
+DEFAULT = "self_tuning"  # what `motionrnn smooth` uses with no options
+LABELS = {"geodesic_deg": "geodesic (deg)", "mpjpe_mm": "MPJPE (mm)", "accel_error": "accel. (mm/frame²)",
+          "l1": "L1"}
+SHOWN = ("geodesic_deg", "mpjpe_mm", "accel_error")  # the done-when metrics; L1 is in the JSON
+
+
+@dataclasses.dataclass
+class Cell:
+    dataset: DatasetConfig
+    fps: float | None  # None: the dataset's own rate
+
+    def name(self, native: float) -> str:
+        return f"{self.dataset.name} @ {self.fps or native:g} fps" + (" (own rate)" if self.fps in (None, native) else "")
+
+
+def split_names(settings: Settings, ds: DatasetConfig, motions: list[Motion], chunk_s: float) -> dict[str, list[Motion]]:
+    """The cell's validation and test motions: the pipeline's split of the dataset where
+    synthesize_noise wrote one; else each motion cut into chunks of ``chunk_s`` seconds, the
+    chunks alternately validation and test (a dataset of one long take)."""
+    path = Path(settings.paths.splits) / f"{ds.name}.json"
+    if path.is_file():
+        split = json.loads(path.read_text())
+        by_name = {m.name: m for m in motions}
+        return {s: [by_name[n] for n in split[s] if n in by_name] for s in ("validation", "test")}
+    out = {"validation": [], "test": []}
+    for motion in motions:
+        size = max(3, int(round(chunk_s * motion.fps)))
+        for i, start in enumerate(range(0, motion.num_frames - 2, size)):
+            chunk = motion.take(slice(start, start + size))
+            chunk.name = f"{motion.name}[{start}:{start + chunk.num_frames}]"
+            out["validation" if i % 2 == 0 else "test"].append(chunk)
+    return out
+
+
+def within(motions: list[Motion], max_frames: int) -> list[Motion]:
+    """Whole motions in order while their frames stay within ``max_frames`` (at least one)."""
+    kept, frames = [], 0
+    for motion in motions:
+        if kept and frames + motion.num_frames > max_frames:
+            break
+        kept.append(motion)
+        frames += motion.num_frames
+    return kept
+
+
+def learned_smoothers(settings: Settings) -> dict[str, tuple[list[str], rates.Method]]:
+    """The offline learned smoother under paths.models (named by its cell), with its joints: at its
+    own rate, the recordings resampled to it and the estimate sampled back at the cell's frames."""
+    from motionrnn.inference import load_checkpoint, smooth_views
+
+    path = Path(settings.paths.models) / "smoother" / "best.ckpt"
+    if not path.is_file():
+        return {}
+    trained = load_checkpoint(path, "smoother")
+
+    def run(a, b, present_a, present_b, fps, skeleton):
+        views = [resample(Motion("view", skeleton, v, np.zeros((len(v), 3)), fps), trained.fps) for v in (a, b)]
+        frames = views[0].num_frames
+        estimate = smooth_views(trained.model, views[0].rotations, views[1].rotations, np.full(frames, present_a),
+                                np.full(frames, present_b))
+        at_model = views[0].with_frames(qnormalize(estimate), np.zeros((frames, 3)), trained.fps)
+        return sample_frames(at_model, np.arange(len(a)) * trained.fps / fps, fps).rotations
+
+    return {settings.model.cell: (trained.joint_names, run)}
+
+
+def evaluate_cell(test: rates.Recordings, validation: rates.Recordings, fps: float, skeletons: dict, unit_mm: float,
+                  fixed: dict, learned: dict, seed: int) -> tuple[list[dict], dict]:
+    """Rows of every method on the test recordings, and the cell's facts: the three-line filter's
+    choices and the comparisons of the default against the best baseline, and of each learned
+    smoother against the default, per metric."""
+    choice = rates.tune_three_line(validation, fps, skeletons, unit_mm)
+    rows = []
+    by_point = {point: rates.score(test, rates.three_line(*point), fps, skeletons, unit_mm, "three_line")
+                for point in dict.fromkeys(choice.values())}
+    for i, motion in enumerate(test.names):  # each metric from the filter chosen for it
+        rows.append({"motion": motion, "method": "three_line", **{m: by_point[choice[m]][i][m] for m in METRICS}})
+    rows += rates.score(test, rates.fixed_rts(fixed), fps, skeletons, unit_mm, "fixed_rts")
+    rows += rates.score(test, rates.self_tuning, fps, skeletons, unit_mm, DEFAULT)
+    for name, method in learned.items():
+        rows += rates.score(test, method, fps, skeletons, unit_mm, name)
+    summary = summarize(rows)
+    comparisons = {}
+    for metric in METRICS:
+        rival = min(BASELINES, key=lambda m: summary[m][metric])
+        comparisons[metric] = {"rival": rival,
+                               **paired_comparison(rows, DEFAULT, rival, metrics=(metric,), seed=seed)[metric]}
+    versus = {name: {m: paired_comparison(rows, name, DEFAULT, metrics=(m,), seed=seed)[m] for m in METRICS}
+              for name in learned}
+    return rows, {"methods": summary, "three_line": {m: {"window": w, "order": o} for m, (w, o) in choice.items()},
+                  "default_vs_best_baseline": comparisons, "learned_vs_default": versus}
+
+
+def evaluate_rates(settings: Settings) -> tuple[Path, dict]:
+    """Every cell under both noise forms; writes paths.reports/smoothing_rates and returns that
+    folder and its metrics."""
+    config = settings.evaluation.rates
+    parameters = Path(settings.paths.reports) / "smoothing" / "parameters.json"
+    if not parameters.is_file():
+        raise UserError(f"{parameters}: no such file (the fixed RTS parameters: run `dvc repro evaluate_smoother`)")
+    fixed = json.loads(parameters.read_text())["realistic"]["l1"]["kalman_rts"]
+    known = {ds.name: ds for ds in settings.datasets()}
+    missing = [name for name in config.datasets if name not in known]
+    if missing:
+        raise UserError(f"evaluation.rates.datasets: {missing} are not configured datasets ({sorted(known)})")
+    cells = [Cell(settings.dataset, float(fps)) for fps in config.fps] + [Cell(known[n], None) for n in config.datasets]
+    forms = {"paper": dataclasses.replace(settings.noise, renormalize=True),
+             "realistic": dataclasses.replace(settings.evaluation.realistic_noise, renormalize=True)}
+    learned_all = learned_smoothers(settings)
+    results, csv_rows = {}, []
+    for cell in cells:
+        motions, _ = load_store(Path(settings.paths.ingested) / f"{cell.dataset.name}.npz")
+        native = motions[0].fps
+        fps = cell.fps or native
+        at_rate = [m if fps == m.fps else resample(m, fps) for m in motions]
+        split = split_names(settings, cell.dataset, at_rate, config.chunk_seconds)
+        test, validation = within(split["test"], config.max_frames), within(split["validation"], config.max_frames)
+        skeletons = {m.name: m.skeleton for m in test + validation}
+        names = list(motions[0].skeleton.names)
+        learned = {k: run for k, (joints, run) in learned_all.items() if joints == names}
+        key = cell.name(native)
+        results[key] = {"dataset": cell.dataset.name, "fps": fps, "own_rate": fps == native, "joints": len(names),
+                        "test_motions": len(test), "test_frames": sum(m.num_frames for m in test),
+                        "validation_motions": len(validation), "forms": {}}
+        for form, noise in forms.items():
+            draw = lambda ms: rates.recordings([m.name for m in ms], [m.rotations for m in ms], noise, settings.seed)  # noqa: E731
+            rows, facts = evaluate_cell(draw(test), draw(validation), fps, skeletons, cell.dataset.unit_mm, fixed,
+                                        learned, settings.seed)
+            results[key]["forms"][form] = facts
+            csv_rows += [{"cell": key, "noise": form, **r} for r in rows]
+    out = Path(settings.paths.reports) / "smoothing_rates"
+    write_text(out / "metrics.json", json.dumps(results, indent=2) + "\n")
+    write_text(out / "per_motion.csv", rows_csv(csv_rows))
+    write_text(out / "table.md", report(results, fixed, config))
+    plot_rate_sweep(results, settings.dataset.name, out / "rate_sweep.png")
+    return out, results
+
+
+def _cell_text(c: dict) -> str:
+    return f"{c['mean_x']:.3g} vs {c['mean_y']:.3g} ({c['relative']:+.1%} [{c['low']:+.3g}, {c['high']:+.3g}])"
+
+
+def report(results: dict, fixed: dict, config) -> str:
+    lines = ["# Smoothing at the files' own frame rates", "",
+             "Each cell: a dataset at one frame rate; two recordings of each test motion drawn with the noise form, "
+             "as files hold them (unit quaternions, a dropped frame holding the last pose), every method at the "
+             "cell's rate. `self_tuning` is what `motionrnn smooth` does with no options (its noise levels estimated "
+             "from each file); `three_line`: 3-frame median per view, the views' mean, Savitzky-Golay, its window and "
+             "order chosen on the cell's validation motions for each metric; `fixed_rts`: the RTS smoother with the "
+             f"parameters the 25 fps evaluation chose for L1 under the realistic noise ({', '.join(f'{k} {v}' for k, v in fixed.items())}; "
+             "r scaled by sqrt(fps / 25)), what `--classical` used to be; learned models where the skeleton is "
+             "theirs, at their own rate (the recordings resampled to it and back). Test and validation motions: the "
+             f"pipeline's split (one long take: chunks of {config.chunk_seconds:g} s, alternately), at most "
+             f"{config.max_frames} frames each.", ""]
+    for form in ("paper", "realistic"):
+        lines += [f"## {'the paper' if form == 'paper' else 'realistic'} noise", "",
+                  "| cell | test motions | method | " + " | ".join(LABELS[m] for m in SHOWN) + " |",
+                  "|---|---|---|" + "---|" * len(SHOWN)]
+        for key, cell in results.items():
+            facts = cell["forms"][form]
+            for method, values in facts["methods"].items():
+                best = [values[m] <= min(v[m] for n, v in facts["methods"].items() if n in (*BASELINES, DEFAULT))
+                        for m in SHOWN]
+                shown = [f"**{values[m]:.3g}**" if b else f"{values[m]:.3g}" for m, b in zip(SHOWN, best)]
+                lines.append(f"| {key} | {cell['test_motions']} | {method} | " + " | ".join(shown) + " |")
+        lines += ["", f"`self_tuning` against the best baseline of each cell and metric (mean vs mean, relative "
+                      "difference and the 95% bootstrap interval of the paired mean difference over the test motions):", "",
+                  "| cell | " + " | ".join(LABELS[m] for m in SHOWN) + " | at or below on all three |",
+                  "|---|" + "---|" * len(SHOWN) + "---|"]
+        for key, cell in results.items():
+            comps = cell["forms"][form]["default_vs_best_baseline"]
+            ok = all(comps[m]["mean_x"] <= comps[m]["mean_y"] for m in SHOWN)
+            lines.append(f"| {key} | " + " | ".join(f"{comps[m]['rival']}: {_cell_text(comps[m])}" for m in SHOWN)
+                         + f" | {'yes' if ok else 'no'} |")
+        learned = [(key, name, v) for key, cell in results.items()
+                   for name, v in cell["forms"][form]["learned_vs_default"].items()]
+        if learned:
+            lines += ["", "Learned smoother against `self_tuning` (learned vs self-tuning):", "",
+                      "| cell | model | " + " | ".join(LABELS[m] for m in (*SHOWN, "l1")) + " |",
+                      "|---|---|" + "---|" * (len(SHOWN) + 1)]
+            lines += [f"| {key} | {name} | " + " | ".join(_cell_text(v[m]) for m in (*SHOWN, "l1")) + " |"
+                      for key, name, v in learned]
+        lines.append("")
+    lines += ["The three-line filter's (window, order) per cell and metric, and every number above: `metrics.json`; "
+              "per motion: `per_motion.csv`; the rate sweep: `rate_sweep.png`.", ""]
+    return "\n".join(lines)
+
+
+def plot_rate_sweep(results: dict, dataset: str, path: Path) -> None:
+    """The smoother's dataset at each rate: one panel per noise form and metric, a line per method."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    sweep = sorted((c["fps"], c) for c in results.values() if c["dataset"] == dataset)
+    if not sweep:
+        return
+    fig, axes = plt.subplots(2, len(SHOWN), figsize=(4 * len(SHOWN), 6.5), squeeze=False)
+    for row, form in enumerate(("paper", "realistic")):
+        methods = list(sweep[0][1]["forms"][form]["methods"])
+        for col, metric in enumerate(SHOWN):
+            ax = axes[row, col]
+            for method in methods:
+                ax.plot([f for f, _ in sweep], [c["forms"][form]["methods"][method][metric] for _, c in sweep],
+                        marker="o", label=method)
+            ax.set_xscale("log")
+            ax.set_xticks([f for f, _ in sweep], [f"{f:g}" for f, _ in sweep])
+            ax.set_title(f"{form} noise: {LABELS[metric]}", fontsize=9)
+            ax.set_xlabel("frame rate (fps)")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"{dataset}: test motions at each frame rate", fontsize=10)
+    fig.tight_layout()
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=90, format="png")
+    plt.close(fig)
