@@ -448,3 +448,44 @@ stages:
     plots:
       - reports/ablation/noise_cell.png:
           cache: false
+
+  # reports/README.md: the index of the current results (headline tables, costs, where each report is)
+  report_index:
+    cmd: python -m motionrnn.pipeline.stages.report_index
+    deps:
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/filters.py
+      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/dataset_config.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
+      - src/motionrnn/data/resample.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/evaluation/__init__.py
+      - src/motionrnn/evaluation/metrics.py
+      - src/motionrnn/evaluation/smoothing.py
+      - src/motionrnn/geometry/__init__.py
+      - src/motionrnn/geometry/kinematics.py
+      - src/motionrnn/geometry/quaternion.py
+      - src/motionrnn/io
+      - src/motionrnn/motion.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/results_index.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/report_index.py
+      - src/motionrnn/render.py
+      - src/motionrnn/sections.py
+      - reports/prediction/table.md
+      - reports/smoothing/metrics.json
+      - reports/smoothing/metrics_realistic.json
+      - reports/smoothing_rates/metrics.json
+      - reports/train
+    params:
+      - paths.reports
+    outs:
+      - reports/README.md:
+          cache: false
