@@ -1,0 +1,194 @@
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from motionrnn.baselines import filters
+from motionrnn.baselines.self_tuning import ONLINE_FIT_SECONDS, self_tuning_smooth
+from motionrnn.geometry.quaternion import qnormalize
+
+FPS = 30.0
+
+
+def smooth_motion(rng, frames=300, joints=4, fps=FPS, hz=(0.2, 0.6), amplitude=0.6):
+    """Smooth rotations (w, x, y, z) from rotation vectors varying as sines of ``hz`` (a range,
+    or one frequency per joint), in a random sign per frame (as data need not be continuous)."""
+    t = np.arange(frames)[:, None, None] / fps
+    freq = rng.uniform(*hz, (1, joints, 3)) if isinstance(hz, tuple) else np.asarray(hz, float)[None, :, None]
+    rotvec = amplitude * np.sin(2 * np.pi * freq * t + rng.uniform(0, 6, (1, joints, 3)))
+    xyzw = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_quat().reshape(frames, joints, 4)
+    q = np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
+    return q * rng.choice([-1.0, 1.0], size=(frames, joints, 1))
+
+
+def view(rng, clean, std=0.01, bias=0.005, spikes=0.0, lost=False):
+    """A unit-quaternion view: clean + a per-joint bias + white noise, lost-tracking spikes
+    (random rotations) in a fraction ``spikes`` of the cells, renormalised as a BVH file holds;
+    with ``lost``, also the cells of the spikes."""
+    noisy = clean + rng.normal(0, bias, (1,) + clean.shape[1:]) + rng.normal(0, std, clean.shape)
+    cells = rng.random(clean.shape[:2]) < spikes
+    noisy[cells] = rng.normal(size=(cells.sum(), 4))
+    return (qnormalize(noisy), cells) if lost else qnormalize(noisy)
+
+
+def angle_deg(estimate, clean):
+    return np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(estimate * clean, -1)), 0, 1)))
+
+
+def every_frame(clean):
+    return np.ones(len(clean), bool)
+
+
+def test_the_noise_level_is_measured_from_the_views_disagreement(rng):
+    clean = smooth_motion(rng, frames=600)
+    for std in (0.004, 0.02):
+        a, b = view(rng, clean, std, spikes=0.02), view(rng, clean, std, spikes=0.02)
+        _, report = self_tuning_smooth(a, b, every_frame(clean), every_frame(clean), FPS)
+        assert report.views == ("both",) * 4
+        assert np.allclose(report.r, std, rtol=0.2), report.r
+
+
+def test_a_fast_motion_gets_a_larger_process_noise_than_a_slow_one(rng):
+    clean = smooth_motion(rng, frames=600, joints=2, hz=[0.3, 3.0])
+    a, b = view(rng, clean), view(rng, clean)
+    _, report = self_tuning_smooth(a, b, every_frame(clean), every_frame(clean), FPS)
+    assert report.q[1] > 30 * report.q[0]
+    assert report.cutoff_hz[1] > 2 * report.cutoff_hz[0]
+
+
+def test_beats_the_views_mean_and_returns_unit_quaternions_in_the_sign_of_the_views(rng):
+    clean = smooth_motion(rng)
+    a, b = view(rng, clean), view(rng, clean)
+    valid = every_frame(clean)
+    out, _ = self_tuning_smooth(a, b, valid, valid, FPS)
+    assert out.shape == clean.shape and np.allclose(np.linalg.norm(out, axis=-1), 1.0)
+    assert (np.sum(out * a, -1) > 0).all()  # the sign of the data, not a continuous one
+    assert angle_deg(out, clean).mean() < 0.7 * angle_deg(filters.fuse(a, b, valid, valid), clean).mean()
+
+
+def test_a_static_joint_stays_static(rng):
+    clean = smooth_motion(rng, joints=3)
+    clean[:, 1] = qnormalize(np.array([0.9, 0.1, -0.3, 0.2]))  # never moves
+    a, b = view(rng, clean), view(rng, clean)
+    valid = every_frame(clean)
+    out, report = self_tuning_smooth(a, b, valid, valid, FPS)
+    error = angle_deg(out[:, 1], clean[:, 1])
+    bias = angle_deg(qnormalize(clean[:1, 1] + (a - clean)[:, 1].mean(0) / 2 + (b - clean)[:, 1].mean(0) / 2),
+                     clean[:1, 1])
+    assert report.cutoff_hz[1] < 0.5
+    assert np.ptp(angle_deg(out[:, 1], out[:1, 1])) < 0.3  # hardly moves, where each view jitters by degrees
+    assert error.mean() < bias.mean() + 0.2
+
+
+def test_identical_views_are_followed_exactly(rng):
+    clean = smooth_motion(rng)
+    valid = every_frame(clean)
+    out, report = self_tuning_smooth(clean, clean.copy(), valid, valid, FPS)
+    assert np.isfinite(out).all() and (report.r > 0).all()
+    assert angle_deg(out, clean).max() < 0.01
+
+
+def test_lost_tracking_spikes_are_gated_out(rng):
+    clean = smooth_motion(rng, frames=400)
+    (a, lost_a), (b, lost_b) = view(rng, clean, spikes=0.02, lost=True), view(rng, clean, spikes=0.02, lost=True)
+    valid = every_frame(clean)
+    assert angle_deg(filters.fuse(a, b, valid, valid), clean).max() > 30  # the spikes are there
+    out, report = self_tuning_smooth(a, b, valid, valid, FPS)
+    assert angle_deg(out, clean).max() < 5
+    spikes = np.stack([lost_a, lost_b]).sum(axis=1)
+    assert np.abs(report.gated * len(clean) - spikes).max() <= 2, (report.gated * len(clean), spikes)
+
+
+@pytest.mark.parametrize("online", [False, True])
+def test_one_view_alone_is_smoothed_and_beats_the_raw_view(rng, online):
+    clean = smooth_motion(rng, frames=300)
+    a = view(rng, clean, spikes=0.01)
+    valid = every_frame(clean)
+    out, report = self_tuning_smooth(a, np.zeros_like(a), valid, ~valid, FPS, online=online)
+    assert report.views == ("a",) * 4
+    assert np.all((report.r > 0.005) & (report.r < 0.02))  # the view's own noise (0.01), from it alone
+    assert angle_deg(out, clean).mean() < 0.6 * angle_deg(a, clean).mean()
+
+
+def test_a_dead_view_of_pure_noise_is_dropped(rng):
+    clean = smooth_motion(rng)
+    a = view(rng, clean)
+    valid = every_frame(clean)
+    alone, _ = self_tuning_smooth(a, np.zeros_like(a), valid, ~valid, FPS)
+    dead = qnormalize(rng.normal(size=clean.shape))
+    for views in ((a, dead), (dead, a)):
+        out, report = self_tuning_smooth(*views, valid, valid, FPS)
+        assert report.views == ("b" if views[0] is dead else "a",) * 4
+        assert angle_deg(out, clean).mean() < 1.05 * angle_deg(alone, clean).mean()
+
+
+def test_missing_frames_and_cells_are_bridged(rng):
+    clean = smooth_motion(rng)
+    a, b = view(rng, clean), view(rng, clean)
+    valid_a, valid_b = every_frame(clean), np.ones(clean.shape[:2], bool)
+    valid_a[100:130] = False
+    valid_b[110:120] = False  # both views miss frames 110-119
+    valid_b[200:230, 2] = False
+    a[~valid_a], b[~valid_b] = np.nan, np.nan  # never read
+    out, _ = self_tuning_smooth(a, b, valid_a, valid_b, FPS)
+    assert np.isfinite(out).all() and angle_deg(out, clean).max() < 5
+
+
+@pytest.mark.parametrize("joints, fps", [(1, 24.0), (7, 50.0), (2, 120.0)])
+def test_any_joint_count_and_frame_rate(rng, joints, fps):
+    clean = smooth_motion(rng, frames=int(4 * fps), joints=joints, fps=fps)
+    a, b = view(rng, clean), view(rng, clean)
+    valid = every_frame(clean)
+    out, report = self_tuning_smooth(a, b, valid, valid, fps)
+    assert out.shape == clean.shape and len(report.r) == joints and report.fps == fps
+    assert angle_deg(out, clean).mean() < angle_deg(filters.fuse(a, b, valid, valid), clean).mean()
+    assert len(report.format().splitlines()) == joints + 2
+
+
+def test_a_single_frame_and_a_joint_no_view_holds_give_finite_unit_output(rng):
+    clean = smooth_motion(rng, frames=50, joints=2)
+    a, b = view(rng, clean), view(rng, clean)
+    one, _ = self_tuning_smooth(a[:1], b[:1], np.ones(1, bool), np.ones(1, bool), FPS)
+    assert np.allclose(np.linalg.norm(one, axis=-1), 1.0)
+    valid = np.ones(clean.shape[:2], bool)
+    valid[:, 1] = False
+    out, report = self_tuning_smooth(a, b, valid, valid, FPS)
+    assert np.isfinite(out).all() and report.views == ("both", "none")
+
+
+def test_the_online_filter_reads_no_frame_beyond_its_fitting_span(rng):
+    clean = smooth_motion(rng, frames=400)
+    a, b = view(rng, clean), view(rng, clean)
+    valid = every_frame(clean)
+    cut = int(ONLINE_FIT_SECONDS * FPS) + 20
+    changed = a.copy()
+    changed[cut:] = qnormalize(rng.normal(size=changed[cut:].shape))
+    before, _ = self_tuning_smooth(a, b, valid, valid, FPS, online=True)
+    after, _ = self_tuning_smooth(changed, b, valid, valid, FPS, online=True)
+    assert np.array_equal(before[:cut], after[:cut]) and not np.allclose(before[cut:], after[cut:])
+    assert angle_deg(before, clean).mean() < angle_deg(filters.fuse(a, b, valid, valid), clean).mean()
+
+
+def test_the_report_names_each_joint(rng):
+    clean = smooth_motion(rng, joints=2)
+    a, b = view(rng, clean), view(rng, clean)
+    _, report = self_tuning_smooth(a, b, every_frame(clean), every_frame(clean), FPS)
+    lines = report.format(["hip", "left_knee"]).splitlines()
+    assert lines[2].startswith("hip ") and lines[3].startswith("left_knee ") and "both" in lines[3]
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda a, b, va, vb, fps: (a, b[:, :2], va, vb, fps), "same shape"),
+    (lambda a, b, va, vb, fps: (a[..., :3], b[..., :3], va, vb, fps), r"\(frames, joints, 4\)"),
+    (lambda a, b, va, vb, fps: (a, b, va[:-1], vb, fps), "valid_a must have shape"),
+    (lambda a, b, va, vb, fps: (a, b, va, vb.astype(int), fps), "valid_b must be boolean"),
+    (lambda a, b, va, vb, fps: (np.where(np.arange(len(a))[:, None, None] == 5, np.nan, a), b, va, vb, fps),
+     "view_a holds NaN or infinite values in 3 valid cells"),
+    (lambda a, b, va, vb, fps: (a, np.zeros_like(b), va, vb, fps), "view_b holds zero quaternions"),
+    (lambda a, b, va, vb, fps: (a, b, va, vb, 0.0), "fps must be positive"),
+    (lambda a, b, va, vb, fps: (a, b, va, vb, "fast"), "fps must be a number"),
+])
+def test_bad_input_raises_a_clear_value_error(rng, change, message):
+    clean = smooth_motion(rng, frames=20, joints=3)
+    args = change(view(rng, clean), view(rng, clean), every_frame(clean), every_frame(clean), FPS)
+    with pytest.raises(ValueError, match=message):
+        self_tuning_smooth(*args)
