@@ -16,6 +16,7 @@ split:                 # needs at least 3 motions; seed fixes the split independ
   seed: 0
 unit_mm: 10.0          # millimetres per length unit of the files (cm: 10, inches: 25.4, m: 1000)
 on_bad_file: skip      # unreadable files are listed in reports/data/summary.json
-min_frames: null       # shortest motion kept (frames at resample.fps); null: resample.min_frames (60).
-                       # For short takes lower it together with smoother.window (training windows);
-                       # every dropped file is listed with its length in reports/data/summary.json
+min_frames: 2          # shortest motion kept (frames at resample.fps, over resample.min_frames: 60):
+                       # 2 drops no take of 10 frames or more at any rate up to 120 fps (10 frames at
+                       # 120 fps are 2 at 25 fps). Takes shorter than smoother.window train on one
+                       # padded window each; every dropped file is listed in reports/data/summary.json

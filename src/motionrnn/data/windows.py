@@ -12,12 +12,19 @@ from motionrnn.data.noise import synthesize_pair
 from motionrnn.io.views import NoisySet
 
 
-def window_index(lengths: list[int], length: int, stride: int = 1) -> np.ndarray:
-    """(motion, start) pairs of every window of ``length`` frames; shorter motions give none."""
+def window_index(lengths: list[int], length: int, stride: int = 1, short: bool = False) -> np.ndarray:
+    """(motion, start) pairs of every window of ``length`` frames; shorter motions give none, or
+    with ``short`` one window from frame 0 each (that SmoothingWindows pads)."""
     if length < 1 or stride < 1:
         raise ValueError(f"window length and stride must be positive, got {length} and {stride}")
-    pairs = [(m, s) for m, n in enumerate(lengths) for s in range(0, n - length + 1, stride)]
+    pairs = [(m, s) for m, n in enumerate(lengths)
+             for s in ((0,) if short and 0 < n < length else range(0, n - length + 1, stride))]
     return np.array(pairs, dtype=np.int64).reshape(-1, 2)
+
+
+def _padded(x: torch.Tensor, length: int) -> torch.Tensor:
+    """x (frames, ...) followed by zeros (False for masks) up to ``length`` frames."""
+    return torch.cat([x, x.new_zeros((length - len(x),) + x.shape[1:])])
 
 
 class PredictionWindows(Dataset):
@@ -58,6 +65,10 @@ class SmoothingWindows(Dataset):
     a run repeats and no two DataLoader workers or DDP ranks draw the same noise.
     With ``augment`` too, the clean window itself is first mirrored, sped up or slowed down, or
     turned (``motionrnn.data.augment``), and the views are drawn from it, with the same generator.
+
+    A motion shorter than ``length`` gives one window of its frames, padded to ``length``: the
+    padded frames are zero, invalid in both views' masks and false in ``frames`` (bool (frames,),
+    the real frames, that the losses count).
     """
 
     def __init__(self, data: NoisySet, length: int = 60, stride: int = 1,
@@ -65,7 +76,7 @@ class SmoothingWindows(Dataset):
                  augment: Augmentation | None = None):
         self.length, self.seed = length, seed
         self.augment = augment if mix and augment is not None and augment.active else None
-        self.index = window_index([len(c) for c in data.clean], length, stride)
+        self.index = window_index([len(c) for c in data.clean], length, stride, short=True)
         self.mix = mix
         if mix:
             weights = np.array([w for w, _ in mix], dtype=float)
@@ -84,11 +95,12 @@ class SmoothingWindows(Dataset):
         motion, start = self.index[i]
         span = slice(start, start + self.length)
         target = self.clean[motion][span]
+        real = len(target)  # fewer than self.length in a short motion's window
         if self.mix:
             rng = np.random.default_rng([int(self.seed), int(draw)])
             clean = self.clean_np[motion][span]
             if self.augment is not None:
-                clean = self.augment.window(self.clean_np[motion], int(start), self.length, rng)
+                clean = self.augment.window(self.clean_np[motion], int(start), real, rng)
                 target = torch.as_tensor(clean, dtype=torch.float32)
             noise = self.mix[rng.choice(len(self.mix), p=self.mix_p)][1]
             a, b = synthesize_pair(clean, noise, rng)
@@ -97,4 +109,8 @@ class SmoothingWindows(Dataset):
         else:
             views = [v[span] for v in self.views[motion]]
             valid = [v[span] for v in self.valid[motion]]
-        return {"view_a": views[0], "view_b": views[1], "valid_a": valid[0], "valid_b": valid[1], "target": target}
+        item = {"view_a": views[0], "view_b": views[1], "valid_a": valid[0], "valid_b": valid[1], "target": target}
+        if real < self.length:
+            item = {k: _padded(v, self.length) for k, v in item.items()}
+        item["frames"] = torch.arange(self.length) < real
+        return item

@@ -97,9 +97,10 @@ def choose_parameters(tuning: NoisySet, fps: float, metric: str | tuple[str, ...
                       skeletons: dict[str, Skeleton] | None = None, unit_mm: float = 1.0,
                       methods: tuple[str, ...] | None = None, grid: str = "full") -> dict:
     """Per classical method (of ``methods``, default all), the point of its ``grid`` (search_grid)
-    with the lowest mean of ``metric`` over the motions of ``tuning``: {method: params}. With a
-    tuple of metrics, {metric: {method: params}}, each grid point run once per motion. The
-    position metrics need ``skeletons`` (motion name -> Skeleton)."""
+    with the lowest mean of ``metric`` over the motions of ``tuning`` where it is defined
+    (defined_mean): {method: params}. With a tuple of metrics, {metric: {method: params}}, each
+    grid point run once per motion. The position metrics need ``skeletons`` (motion name ->
+    Skeleton)."""
     metrics = (metric,) if isinstance(metric, str) else tuple(metric)
     unknown = [m for m in metrics if m not in METRICS]
     if unknown:
@@ -123,8 +124,10 @@ def choose_parameters(tuning: NoisySet, fps: float, metric: str | tuple[str, ...
                 for m in metrics:
                     scores[m].append(values[m])
             for m in metrics:
-                if np.mean(scores[m]) < best[m][0]:
-                    best[m] = (np.mean(scores[m]), params)
+                score = defined_mean(scores[m])
+                # the first point where the metric is nowhere defined (only motions of < 3 frames)
+                if score < best[m][0] or best[m][1] is None:
+                    best[m] = (score, params)
         for m in metrics:
             chosen[m][name] = best[m][1]
     return chosen[metric] if isinstance(metric, str) else chosen
@@ -187,12 +190,22 @@ def imprecision_only(test: NoisySet, tuning: NoisySet, noise: NoiseConfig, seed:
     return summarize(rows)
 
 
+def defined_mean(values) -> float:
+    """The mean over the motions where a metric is defined: NaN values (the acceleration error of a
+    motion of fewer than 3 frames) are skipped; NaN where none is defined."""
+    values = np.asarray(values, float)
+    undefined = np.isnan(values)
+    if not undefined.any():
+        return float(np.mean(values))
+    return float(np.mean(values[~undefined])) if not undefined.all() else float("nan")
+
+
 def summarize(rows: list[dict]) -> dict[str, dict[str, float]]:
-    """Per method the mean of each metric over motions."""
+    """Per method the mean of each metric over the motions where it is defined (defined_mean)."""
     out = {}
     for method in dict.fromkeys(r["method"] for r in rows):
         mine = [r for r in rows if r["method"] == method]
-        out[method] = {k: round(float(np.mean([r[k] for r in mine])), 5) for k in METRICS}
+        out[method] = {k: round(defined_mean([r[k] for r in mine]), 5) for k in METRICS}
     return out
 
 

@@ -26,8 +26,10 @@ def paired_bootstrap(a, b, n: int = 10000, seed: int = 0, level: float = 0.95) -
 
 def paired_comparison(rows: list[dict], x: str, y: str, metrics=METRICS, **bootstrap) -> dict[str, dict]:
     """Per metric, method ``x`` against ``y`` on the motions both were scored on (rows with keys
-    motion, method and the metrics): their means, the relative difference (x - y) / y and the
-    paired bootstrap of x - y (keyword arguments go to paired_bootstrap)."""
+    motion, method and the metrics) where the metric is defined (not NaN: no acceleration error
+    for a motion of fewer than 3 frames): their means, the relative difference (x - y) / y and the
+    paired bootstrap of x - y (keyword arguments go to paired_bootstrap); NaN, of 0 items, where
+    it is defined for none."""
     value = {(r["motion"], r["method"]): r for r in rows}
     motions = [m for m in dict.fromkeys(r["motion"] for r in rows) if (m, x) in value and (m, y) in value]
     if not motions:
@@ -36,6 +38,13 @@ def paired_comparison(rows: list[dict], x: str, y: str, metrics=METRICS, **boots
     for metric in metrics:
         xs = np.array([value[(m, x)][metric] for m in motions], float)
         ys = np.array([value[(m, y)][metric] for m in motions], float)
+        defined = ~(np.isnan(xs) | np.isnan(ys))
+        if not defined.any():
+            out[metric] = {**dict.fromkeys(("mean_x", "mean_y", "relative", "mean_difference", "low", "high"),
+                                           float("nan")), "excludes_zero": False, "items": 0}
+            continue
+        if not defined.all():
+            xs, ys = xs[defined], ys[defined]
         result = paired_bootstrap(xs, ys, **bootstrap)
         out[metric] = {"mean_x": float(xs.mean()), "mean_y": float(ys.mean()),
                        "relative": float((xs.mean() - ys.mean()) / ys.mean()), **result}

@@ -36,19 +36,23 @@ class SmootherTask(Task):
         out, _ = self.model(batch["view_a"], batch["view_b"], batch["valid_a"], batch["valid_b"])
         return out
 
-    def training_step(self, batch, batch_idx):
-        estimate = self._estimate(batch)
-        loss = self.train_loss(estimate, batch["target"])
+    def _loss(self, rotation_loss, estimate, batch):
+        """``rotation_loss`` plus the pose terms, over the real frames of the batch. Only a batch
+        holding a padded window (of a motion shorter than the window) takes the masked path:
+        without one, the loss is computed exactly as before masks existed."""
+        frames = None if batch["frames"].all() else batch["frames"]
+        loss = rotation_loss(estimate, batch["target"], frames)
         if self.pose_loss is not None:
-            loss = loss + self.pose_loss(estimate, batch["target"])
+            loss = loss + self.pose_loss(estimate, batch["target"], frames)
+        return loss
+
+    def training_step(self, batch, batch_idx):
+        loss = self._loss(self.train_loss, self._estimate(batch), batch)
         self._log_train(loss, batch["target"].shape[0] * batch["target"].shape[1])
         return loss
 
     def validation_step(self, batch, batch_idx):
         # Checkpoints are chosen on the paper's Eq. 1 plus the pose terms of the training loss,
         # whatever the rotation term: what the user sees counts in the choice too.
-        estimate = self._estimate(batch)
-        loss = quaternion_l1(estimate, batch["target"])
-        if self.pose_loss is not None:
-            loss = loss + self.pose_loss(estimate, batch["target"])
+        loss = self._loss(quaternion_l1, self._estimate(batch), batch)
         self.log("val_loss", loss, on_epoch=True, prog_bar=True, batch_size=batch["target"].shape[0], sync_dist=True)
