@@ -43,7 +43,7 @@ own-data: setup
 	@test -z "$(TEST)" -o -d "$(TEST)" || { echo "$(TEST): no such folder" >&2; exit 2; }
 	python -m motionrnn.pipeline.config setup=own_data trainer=$(PROFILE) dataset.root="$$(cd "$(BVH)" && pwd -P)" \
 		$(if $(TEST),+dataset.test_root="$$(cd "$(TEST)" && pwd -P)")
-	dvc repro evaluate_smoother evaluate_predictor
+	dvc repro evaluate_smoother evaluate_predictor evaluate_rates report_index
 
 test: setup
 	python -m pytest
