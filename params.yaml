@@ -172,6 +172,7 @@ dataset:
     - '3'
   unit_mm: 10.0
   on_bad_file: fail
+  min_frames: null
 prediction_dataset:
   name: h36m
   format: h36m_expmap
@@ -212,6 +213,7 @@ prediction_dataset:
     - S5
   unit_mm: 1.0
   on_bad_file: fail
+  min_frames: null
 extra_datasets:
   cmu_bvh:
     name: cmu_bvh
@@ -250,6 +252,7 @@ extra_datasets:
       test: 0.05
     unit_mm: 56.444
     on_bad_file: fail
+    min_frames: null
   cmu_asfamc:
     name: cmu_asfamc
     format: asfamc
@@ -289,6 +292,7 @@ extra_datasets:
       test: 0.05
     unit_mm: 56.444
     on_bad_file: fail
+    min_frames: null
 noise:
   bias_mean: 0.005
   bias_std: 0.002

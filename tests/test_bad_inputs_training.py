@@ -193,7 +193,7 @@ def test_a_resumed_run_counts_only_its_own_steps_names_its_run_and_logs_progress
     again = train(settings, "predictor", out)
     assert again["steps"] == 6 and again["attempt_steps"] == 0 and again["frames_per_s"] == 0
     run = mlflow.MlflowClient(tracking_uri=cfg["mlflow"]["tracking_uri"]).get_run(again["mlflow_run_id"])
-    assert run.info.run_name == "predictor-smoke-lstm" and run.data.tags["pid"] == str(os.getpid())
+    assert re.fullmatch(r"predictor-smoke-lstm-h36m-\d{4}-\d{4}", run.info.run_name) and run.data.tags["pid"] == str(os.getpid())
 
 
 # 9. Noise that scales out: distinct per draw, whichever rank and worker serves it.

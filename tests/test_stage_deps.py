@@ -186,3 +186,22 @@ def test_each_stage_declares_exactly_the_params_it_reads(tmp_path, rng, chain_mo
 def test_the_experiment_stage_depends_on_all_of_conf():
     spec = ITEMS["ablation_noise_cell"]
     assert "conf" in spec["deps"] and set(_declared(spec)) == {"ablation", "mlflow"}
+
+
+@pytest.mark.parametrize("overrides", [[], ["setup=own_data", "dataset.root=/somewhere"], ["trainer=smoke"]],
+                         ids=["default", "own_data", "smoke"])
+def test_every_declared_param_is_in_the_composed_params(overrides):
+    """DVC refuses to run a stage whose params name a key that params.yaml lacks."""
+    from motionrnn.pipeline.config import compose
+
+    params = compose(overrides, conf_dir=ROOT / "conf")
+    missing = []
+    for stage, spec in ITEMS.items():
+        for key in _declared(spec):
+            node = params
+            for part in key.split("."):
+                if not isinstance(node, dict) or part not in node:
+                    missing.append(f"{stage}: {key}")
+                    break
+                node = node[part]
+    assert not missing, missing

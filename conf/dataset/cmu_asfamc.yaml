@@ -21,3 +21,4 @@ split:                 # the paper's split; needs at least 3 motions
   test: 0.05
 unit_mm: 56.444        # millimetres per length unit of the files: CMU lengths are inches / 0.45 (25.4 mm / 0.45)
 on_bad_file: fail
+min_frames: null      # shortest motion kept (frames at resample.fps); null: resample.min_frames

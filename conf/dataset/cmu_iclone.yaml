@@ -19,3 +19,4 @@ split:                 # by performer, as S5 for Human3.6M: subject 6 (14 motion
 # The random split of earlier reports: split: {by: fraction, train: 0.7, validation: 0.1, test: 0.2}
 unit_mm: 10.0        # millimetres per length unit of the files: Character Creator lengths are in cm
 on_bad_file: fail
+min_frames: null      # shortest motion kept (frames at resample.fps); null: resample.min_frames

@@ -13,3 +13,4 @@ split:                 # the standard protocol: S5 test, S11 validation, the res
   test: [S5]
 unit_mm: 1.0        # millimetres per length unit of the files: offsets are in mm
 on_bad_file: fail    # or skip: list unreadable files in the summary and go on
+min_frames: null      # shortest motion kept (frames at resample.fps); null: resample.min_frames

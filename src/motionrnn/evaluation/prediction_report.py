@@ -1,7 +1,7 @@
 """Reports of the prediction results: the paper's Table 3 layout, with every published row read
 from a CSV (labelled reported, with the source it cites) beside the measured rows, how many
 cells each measured row has at or below chosen published rows, the all-actions table with its
-average, and a figure."""
+average, the cells as mean ± std over repeated runs (e.g. seeds), and a figure."""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from motionrnn.evaluation.h36m_protocol import HORIZONS_MS
 from motionrnn.io.files import atomic_output
 
 Cell = tuple[str, int]  # (action, horizon in ms)
+AVERAGE = "average"  # the figure's panel (and a reported table's columns average_<ms>) of the average over actions
 
 
 @dataclass(frozen=True)
@@ -112,44 +113,101 @@ def table3(results: dict, missing: list[str], reported: ReportedTable, compare_w
     return "\n".join(md) + "\n", buffer.getvalue()
 
 
+def common_actions(results: dict) -> list[str]:
+    """The actions every method of ``results`` was evaluated on, sorted."""
+    return sorted(set.intersection(*(set(by_action) for by_action in results.values())))
+
+
+def action_average(by_action: dict, actions: list[str] | None = None) -> dict[str, float]:
+    """One method's error per horizon (ms -> error) averaged over ``actions`` (default: all it has)."""
+    actions = sorted(by_action) if actions is None else actions
+    return {str(h): float(np.mean([by_action[a][str(h)] for a in actions])) for h in HORIZONS_MS}
+
+
 def all_actions_table(results: dict) -> str:
     """Every evaluated action and horizon per method, then each method's average over the
     actions that every method has."""
     header = ["action", "method"] + [f"{h} ms" for h in HORIZONS_MS]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    actions = sorted(set.intersection(*(set(by_action) for by_action in results.values())))
+    actions = common_actions(results)
     for action in actions:
         for name, by_action in results.items():
             lines.append("| " + " | ".join([action, name] + [f"{by_action[action][str(h)]:.2f}" for h in HORIZONS_MS]) + " |")
     for name, by_action in results.items():
-        means = [np.mean([by_action[a][str(h)] for a in actions]) for h in HORIZONS_MS]
-        lines.append("| " + " | ".join([f"average of {len(actions)} actions", name] + [f"{m:.3f}" for m in means]) + " |")
+        means = action_average(by_action, actions)
+        lines.append("| " + " | ".join([f"average of {len(actions)} actions", name]
+                                       + [f"{means[str(h)]:.3f}" for h in HORIZONS_MS]) + " |")
     return "\n".join(lines) + "\n"
 
 
-def plot_error_vs_horizon(results: dict, reported: ReportedTable, path: str | Path) -> None:
+def spread_text(mean: float, std: float, digits: int = 3) -> str:
+    """``mean ± std``; the mean alone where the spread is undefined (NaN: a single run)."""
+    return f"{mean:.{digits}f}" if math.isnan(std) else f"{mean:.{digits}f} ± {std:.{digits}f}"
+
+
+def table3_spread(rows: dict[str, tuple[dict, dict, str]], reported: ReportedTable, missing: list[str],
+                  subject: str = "S5") -> str:
+    """Markdown in the layout of ``reported``: per row (label -> (mean, std, runs), mean and std
+    {action: {ms: value}} over repeated runs such as training seeds, runs a description of them)
+    each cell as mean ± sample std."""
+    header = ["method", "runs"] + [f"{a} {ms}" for a, ms in reported.columns]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for name, (mean, std, runs) in rows.items():
+        cells = [spread_text(mean[a][str(ms)], std[a][str(ms)]) if a in mean
+                 else (f"n/a: {subject} files missing" if a in missing else "n/a") for a, ms in reported.columns]
+        lines.append("| " + " | ".join([name, runs] + cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def merged_legend(ax, axes) -> None:
+    """One legend right of ``ax`` with the labelled lines of every panel of ``axes``, each label
+    once (save the figure with bbox_inches="tight" to keep it)."""
+    legend = {}
+    for panel in axes:
+        for handle, label in zip(*panel.get_legend_handles_labels()):
+            legend.setdefault(label, handle)
+    ax.legend(list(legend.values()), list(legend), fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1))
+
+
+def plot_error_vs_horizon(results: dict, reported: ReportedTable, path: str | Path, bands: dict | None = None,
+                          average: bool = False, targets: dict | None = None) -> None:
     """Per action of the published table: the measured errors over all horizons, and the
-    published rows dashed."""
+    published rows dashed. With ``average``, a last panel of each method's average over the
+    actions every method has. ``bands`` ({method: {panel: {ms: std}}}, a panel an action or
+    AVERAGE) shades mean ± std; ``targets`` ({panel: {ms: value}}) marks target errors."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     actions = [a for a in reported.actions if any(a in r for r in results.values())]
-    fig, axes = plt.subplots(1, len(actions), figsize=(4 * len(actions), 3.5), sharey=True, squeeze=False)
-    for ax, action in zip(axes[0], actions):
+    shared = common_actions(results)
+    panels = actions + ([AVERAGE] if average and shared else [])
+    fig, axes = plt.subplots(1, len(panels), figsize=(4 * len(panels), 3.5), sharey=True, squeeze=False)
+    for ax, panel in zip(axes[0], panels):
         for name, by_action in results.items():
-            if action in by_action:
-                ax.plot(HORIZONS_MS, [by_action[action][str(h)] for h in HORIZONS_MS], marker="o", label=name)
-        horizons = [ms for a, ms in reported.columns if a == action]
-        for row in reported.rows:
-            ax.plot(horizons, [row.cells[(action, ms)] for ms in horizons], ls="--", marker="x", alpha=0.6,
+            values = action_average(by_action, shared) if panel == AVERAGE else by_action.get(panel)
+            if values is None:
+                continue
+            mean = np.array([values[str(h)] for h in HORIZONS_MS])
+            line, = ax.plot(HORIZONS_MS, mean, marker="o", label=name)
+            spread = (bands or {}).get(name, {}).get(panel)
+            if spread is not None and not any(math.isnan(spread[str(h)]) for h in HORIZONS_MS):
+                std = np.array([spread[str(h)] for h in HORIZONS_MS])
+                ax.fill_between(HORIZONS_MS, mean - std, mean + std, color=line.get_color(), alpha=0.2)
+        horizons = [ms for a, ms in reported.columns if a == panel]
+        for row in reported.rows if horizons else []:
+            ax.plot(horizons, [row.cells[(panel, ms)] for ms in horizons], ls="--", marker="x", alpha=0.6,
                     label=f"{row.method} (reported)")
-        ax.set_title(action)
+        target = (targets or {}).get(panel)
+        if target:
+            ax.plot([int(ms) for ms in target], list(target.values()), ls="none", marker="_", ms=14, mew=2,
+                    color="black", label="target")
+        ax.set_title(f"average of {len(shared)} actions" if panel == AVERAGE else panel)
         ax.set_xlabel("horizon (ms)")
     axes[0][0].set_ylabel("Euler angle error")
-    axes[0][-1].legend(fontsize=7)
+    merged_legend(axes[0][-1], axes.flat)
     fig.tight_layout()
     with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
+        fig.savefig(tmp, dpi=100, format="png", bbox_inches="tight")
     plt.close(fig)
