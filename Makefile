@@ -45,8 +45,9 @@ own-data: setup
 		$(if $(TEST),+dataset.test_root="$$(cd "$(TEST)" && pwd -P)")
 	dvc repro evaluate_smoother evaluate_predictor evaluate_rates report_index
 
+# One test worker per core (pytest-xdist); `python -m pytest tests/test_x.py` runs one file alone.
 test: setup
-	python -m pytest
+	python -m pytest -n auto
 
 params: setup
 	python -m motionrnn.pipeline.config

@@ -393,6 +393,7 @@ stages:
   ablation_noise_cell:
     cmd: >-
       python -m motionrnn.pipeline.experiment -m +sweep=noise_cell trainer=${ablation.trainer} evaluation.classical=false
+      noise_level=${ablation.noise_levels}
       hydra/launcher=parallel hydra.launcher.n_jobs=${ablation.n_jobs} hydra.sweep.dir=multirun/noise_cell
       && python -m motionrnn.pipeline.stages.ablation --sweep noise_cell
     deps:

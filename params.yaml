@@ -133,6 +133,7 @@ mlflow:
 ablation:
   trainer: sweep
   n_jobs: 2
+  noise_levels: 0.25,0.5,1,2,4
 dataset:
   name: cmu_iclone
   format: bvh

@@ -17,10 +17,14 @@ import sys
 import time
 from pathlib import Path
 
-# (label, trainer.threads, OMP_WAIT_POLICY); None: the environment as it is.
-OPTIONS = [("2 threads, OpenMP default (active wait)", 2, "ACTIVE"),
-           ("2 threads, OMP_WAIT_POLICY=PASSIVE", 2, "PASSIVE"),
-           ("1 thread", 1, "PASSIVE")]
+# (label, trainer.threads, OpenMP environment): idle threads spin (OpenMP's default: busy-wait
+# for a while), sleep at once (PASSIVE), or spin briefly then sleep (a low GOMP_SPINCOUNT).
+OPTIONS = [("2 threads, OpenMP default (threads spin while waiting)", 2, {}),
+           ("2 threads, OMP_WAIT_POLICY=PASSIVE", 2, {"OMP_WAIT_POLICY": "PASSIVE"}),
+           ("2 threads, GOMP_SPINCOUNT=10000", 2, {"GOMP_SPINCOUNT": "10000"}),
+           ("2 threads, GOMP_SPINCOUNT=100000", 2, {"GOMP_SPINCOUNT": "100000"}),
+           ("1 thread", 1, {})]
+OPENMP_KEYS = ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT")
 
 
 def worker(threads: int, steps: int, warmup: int) -> None:
@@ -34,8 +38,8 @@ def worker(threads: int, steps: int, warmup: int) -> None:
     print(json.dumps({"s_per_step": plain_loop(256, FixedBatches(steps + warmup), warmup)}), flush=True)
 
 
-def run_jobs(count: int, threads: int, policy: str, steps: int) -> list[float]:
-    env = dict(os.environ, OMP_WAIT_POLICY=policy)
+def run_jobs(count: int, threads: int, openmp: dict, steps: int) -> list[float]:
+    env = {k: v for k, v in os.environ.items() if k not in OPENMP_KEYS} | openmp
     cmd = [sys.executable, __file__, "--worker", str(threads), "--steps", str(steps)]
     jobs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, text=True) for _ in range(count)]
     out = [json.loads(job.communicate()[0].strip().splitlines()[-1])["s_per_step"] for job in jobs]
@@ -53,10 +57,10 @@ def main() -> None:
     if args.worker:
         return worker(args.worker, args.steps, warmup=3)
     rows = []
-    for label, threads, policy in OPTIONS:
-        alone = run_jobs(1, threads, policy, args.steps)[0]
-        pair = run_jobs(2, threads, policy, args.steps)
-        rows.append({"option": label, "threads": threads, "omp_wait_policy": policy, "alone_s_per_step": round(alone, 4),
+    for label, threads, openmp in OPTIONS:
+        alone = run_jobs(1, threads, openmp, args.steps)[0]
+        pair = run_jobs(2, threads, openmp, args.steps)
+        rows.append({"option": label, "threads": threads, "openmp": openmp, "alone_s_per_step": round(alone, 4),
                      "side_by_side_s_per_step": [round(p, 4) for p in pair],
                      "slowdown": round(max(pair) / alone, 2), "cpus": os.cpu_count()})
         print(json.dumps(rows[-1]), flush=True)

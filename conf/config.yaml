@@ -116,5 +116,6 @@ mlflow:
   sweep_experiment: ablation   # MLflow experiment of the experiment app's sweeps (parent and job runs)
 
 ablation:              # the DVC stage ablation_noise_cell: the standard smoother sweep
-  trainer: sweep       # its training profile (conf/trainer/sweep.yaml: about 15 minutes on 2 cores)
+  trainer: sweep       # its training profile (conf/trainer/sweep.yaml)
   n_jobs: 2            # jobs run at once (joblib launcher)
+  noise_levels: 0.25,0.5,1,2,4  # its noise levels, each with both cells (as conf/sweep/noise_levels.yaml)

@@ -1,6 +1,14 @@
 from __future__ import annotations
 
+import os
 from pathlib import Path
+
+# `make test` runs the tests in parallel workers (pytest-xdist), one per core: each worker's
+# OpenMP threads sleep when idle and, with several workers, one thread each, so that workers do not
+# burn each other's time (benchmarks/threads.py). Before torch is imported.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np
 import pytest

@@ -46,4 +46,4 @@ def test_smoke_profile_dvc_repro_of_the_whole_pipeline(tmp_path):
     assert json.loads((copy / "reports/train/smoother.json").read_text())["profile"] == "smoke"
     assert "lstm" in run("dvc", "metrics", "show")
     ablation = (copy / "reports/ablation/noise_cell.md").read_text()
-    assert "10 jobs, 10 finished" in ablation and "| smoother | 4 | gru | 1 |" in ablation
+    assert "2 jobs, 2 finished" in ablation and "| smoother | gru | 1 |" in ablation  # the smoke profile: one level

@@ -25,3 +25,6 @@ evaluation:
     fps: [30]
     datasets: [h36m]
     max_frames: 1000
+ablation:                      # the standard sweep at one noise level: two jobs
+  trainer: smoke
+  noise_levels: "1"

@@ -166,6 +166,7 @@ class MLflow:
 class Ablation:
     trainer: str
     n_jobs: int = positive()
+    noise_levels: str | float  # Hydra's sweep syntax: 0.25,0.5,1
 
 
 @dataclass(frozen=True)
