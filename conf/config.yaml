@@ -45,8 +45,8 @@ predictor:
   predicted: 10        # frames rolled out from the model's own outputs
   velocity: true       # QuaterNet's velocity block: output quaternion multiplied onto the input frame
   loss_on_observed: true   # true: the loss also counts the one-step predictions over the observed
-                           # frames (the predictor_design ablation: -3.6% at 80 ms, -2.4% at 400 ms,
-                           # beyond the seed spread); false: the predicted frames only (QuaterNet)
+                           # frames (what it buys: reports/ablation/predictor_design.md); false: the
+                           # predicted frames only (QuaterNet)
   mirror: 0.0          # probability that a training window is mirrored left/right (joint pairs from
                        # the skeleton's names, checked against its rest pose; conf/predictor_variant/mirror.yaml)
   teacher_forcing:
