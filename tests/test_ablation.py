@@ -110,6 +110,7 @@ def leaves(section: dict, prefix: str = "") -> dict:
     return out
 
 
+@pytest.mark.slow
 def test_smoother_design_runs_from_the_papers_form_to_the_default_one_choice_a_row():
     variants = design_variants()
     assert sorted(variants) == sorted(p.stem for p in (CONF / "smoother_variant").glob("*.yaml"))
@@ -130,6 +131,7 @@ def test_smoother_design_runs_from_the_papers_form_to_the_default_one_choice_a_r
         assert len(changed) == 1, f"{name} changes {changed}"
 
 
+@pytest.mark.slow
 def test_predictor_design_rows_each_change_one_key_of_the_default():
     sweep = yaml.safe_load((CONF / "sweep" / "predictor_design.yaml").read_text())
     variants = sweep["hydra"]["sweeper"]["params"]["predictor_variant"].split(",")

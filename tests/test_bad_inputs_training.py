@@ -118,6 +118,7 @@ def test_two_single_runs_started_at_once_get_their_own_job_folders(tmp_path):
 
 # 6. A sweep where every job fails fails.
 
+@pytest.mark.slow
 def test_a_sweep_where_every_job_fails_exits_non_zero_and_its_parent_run_failed(tmp_path):
     uri = f"sqlite:///{tmp_path / 'm.db'}"
     done = experiment(tmp_path, "-m", "experiment.name=allbad", "optim.lr=-1,abc", f"mlflow.tracking_uri={uri}",
@@ -153,6 +154,7 @@ def test_a_corrupt_last_checkpoint_falls_back_to_best_then_to_a_fresh_start(tmp_
     assert sorted(p.name for p in out.iterdir()) == ["fingerprint.txt"]
 
 
+@pytest.mark.slow
 def test_runs_left_running_by_a_killed_process_are_closed_as_killed(tmp_path):
     from motionrnn.pipeline.settings import MLflow
     from motionrnn.pipeline.tracking import close_stale_runs, experiment_id, open_client, process_tags

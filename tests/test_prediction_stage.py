@@ -41,6 +41,7 @@ def run_stage(root, cfg, monkeypatch):
     return root / "reports" / "prediction"
 
 
+@pytest.mark.slow  # the fixture trains two predictors
 def test_the_default_stage_writes_the_published_rows_beside_the_lstm_and_the_gru(trained, monkeypatch):
     root, cfg = trained
     out = run_stage(root, cfg, monkeypatch)
@@ -58,6 +59,7 @@ def test_the_default_stage_writes_the_published_rows_beside_the_lstm_and_the_gru
     assert (out / "error_vs_horizon.png").read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.slow  # the fixture trains two predictors
 def test_only_the_configured_predictors_are_rows(trained, monkeypatch):
     root, cfg = trained
     cfg = json.loads(json.dumps(cfg))
@@ -68,6 +70,7 @@ def test_only_the_configured_predictors_are_rows(trained, monkeypatch):
     assert "| lstm | measured |" not in table and "| gru | measured |" in table
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("key, value, message", [
     ("evaluation.predictors", ["predictor", "nowhere"], "nowhere/best.ckpt: no such checkpoint"),
     ("evaluation.predictors", ["predictor", "predictor"], "a second predictor named 'lstm'"),
@@ -88,6 +91,7 @@ def test_a_bad_evaluation_setting_names_its_key(trained, key, value, message):
     assert not (root / "reports_bad").exists()  # nothing half-written
 
 
+@pytest.mark.slow
 def test_the_stage_module_imports_none_of_the_smoother_stack():
     code = ("import sys, motionrnn.pipeline.stages.evaluate_predictor; "
             "print('\\n'.join(m for m in sys.modules if m.startswith('motionrnn')))")

@@ -60,3 +60,31 @@ def test_mismatches_are_one_line_errors_exit_2(files, capsys):
     with pytest.raises(SystemExit):
         main(["score", str(files / "est.bvh"), str(files / "truth.bvh"), "--joints", "root,nope"])
     assert "nope" in capsys.readouterr().err
+
+
+def test_positions_are_measured_from_the_first_joint_that_moves_not_a_still_scene_root():
+    """A MotionBuilder-style file: a scene root that never moves, 4.5 m from the hips. A small
+    rotation error of that root is not multiplied by its lever arm; on a file whose root moves,
+    the root stays the reference."""
+    import numpy as np
+
+    from motionrnn.evaluation.metrics import position_errors, reference_joint
+    from motionrnn.geometry.quaternion import from_expmap
+    from motionrnn.motion import Motion, Skeleton
+
+    rng = np.random.default_rng(0)
+    skeleton = Skeleton(["scene", "hips", "spine", "head"], [-1, 0, 1, 2],
+                        [[0, 0, 0], [0, 0, 450.0], [0, 10, 0], [0, 10, 0]])  # cm: the hips 4.5 m away
+    frames = 50
+    t = np.linspace(0, 1, frames)[:, None, None]
+    moving = from_expmap(rng.normal(size=(1, 3, 3)) * np.sin(2 * np.pi * t) * 0.5)
+    truth = np.concatenate([np.tile([1.0, 0, 0, 0], (frames, 1, 1)), moving], axis=1)
+    assert reference_joint(truth, skeleton.parents) == 1
+    off = truth.copy()
+    off[:, 0] = from_expmap(np.tile([np.radians(2.3), 0, 0], (frames, 1)))  # the scene root 2.3 deg off
+    mpjpe, _ = position_errors(off, truth, skeleton, unit_mm=10.0)
+    assert mpjpe < 10.0  # 2.3 deg on the body's 20 cm, not on the 4.5 m lever arm (about 180 mm)
+    # a root that moves is the reference: its own rotation error moves every joint
+    assert reference_joint(truth[:, 1:], [-1, 0, 1]) == 0
+    whole = Motion("m", skeleton, truth, np.zeros((frames, 3)), 30.0)
+    assert score(whole.with_frames(off, whole.root_positions, 30.0), whole)["mpjpe_mm"] == pytest.approx(mpjpe)

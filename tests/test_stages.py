@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 
+import pytest
 import yaml
 
 from tests.fixtures import bvh_config, h36m_config, write_bvh_tree, write_h36m_tree
@@ -73,6 +74,7 @@ def prepare_noise_inputs(tmp_path, rng, chain_motion, noise):
         assert run(module, tmp_path).returncode == 0
 
 
+@pytest.mark.slow
 def test_synthesize_noise_writes_splits_views_and_report(tmp_path, rng, chain_motion):
     from motionrnn.io.views import load_noisy_set
 

@@ -110,6 +110,7 @@ def _open_and_record(uri, name):
     return client.create_run(exp.experiment_id, run_name=name).info.run_id
 
 
+@pytest.mark.slow
 def test_parallel_processes_creating_a_new_sqlite_store_do_not_collide(tmp_path):
     from joblib import Parallel, delayed
 

@@ -42,13 +42,15 @@ def reference_joint(truth: np.ndarray, parents) -> int:
 
 def position_errors(estimate: np.ndarray, truth: np.ndarray, skeleton: Skeleton, unit_mm: float) -> tuple[float, float]:
     """Mean per-joint position error and acceleration error in mm (per frame^2), of the joints'
-    positions relative to the reference joint (reference_joint: the root, unless it stands still)."""
+    positions relative to the reference joint (reference_joint: the root, unless it stands still;
+    the still joints before it, scene nodes, are not scored)."""
     zeros = np.zeros((len(truth), 3))
     p_est = forward_kinematics(qnormalize(estimate), zeros, skeleton.offsets, skeleton.parents) * unit_mm
     p_gt = forward_kinematics(truth, zeros, skeleton.offsets, skeleton.parents) * unit_mm
     reference = reference_joint(truth, skeleton.parents)
     if reference:  # the root's own position is zero in both: nothing to subtract
-        p_est, p_gt = p_est - p_est[:, reference : reference + 1], p_gt - p_gt[:, reference : reference + 1]
+        p_est = p_est[:, reference:] - p_est[:, reference : reference + 1]
+        p_gt = p_gt[:, reference:] - p_gt[:, reference : reference + 1]
     mpjpe = float(np.linalg.norm(p_est - p_gt, axis=-1).mean())
     accel = np.diff(p_est, 2, axis=0) - np.diff(p_gt, 2, axis=0)
     return mpjpe, float(np.linalg.norm(accel, axis=-1).mean()) if len(accel) else float("nan")
