@@ -84,9 +84,16 @@ def costs_section(reports: Path) -> list[str]:
         return []
     lines = ["## What training cost (this machine, `make repro`)", "",
              "| model | profile | steps | minutes | parameters | best validation loss |", "|---|---|---|---|---|---|"]
-    lines += [f"| {name} | {r['profile']} | {r['steps']} | {r['wall_s'] / 60:.1f} | {r['parameters']:,} | "
+    lines += [f"| {name} | {r['profile']} | {r['steps']} | {_minutes(r)} | {r['parameters']:,} | "
               f"{r['best_val_loss']:.6g} |" for name, r in rows]
     return lines + [""]
+
+
+def _minutes(report: dict) -> str:
+    """The wall time of the run's last attempt; a resumed run's earlier steps took earlier time."""
+    minutes = f"{report['wall_s'] / 60:.1f}"
+    attempt = report.get("attempt_steps", report["steps"])
+    return minutes if attempt == report["steps"] else f"{minutes} (the last {attempt} steps, resumed)"
 
 
 def write_index(reports: Path) -> Path:
