@@ -5,8 +5,8 @@ For each test motion of the pipeline's split (data/splits/<dataset>.json), its o
 1 and 2: the paper's noise or, with `--noise webcam`, conf/noise/webcam.yaml; renormalised, as a
 BVH file holds them), which are smoothed by the
 trained models (models/smoother, offline, and models/smoother_online, online: their joints by the
-model, the others by the classical estimate) and by `--classical` (every joint by the robust
-Kalman smoother, offline and online). Each result is scored against the file (`motionrnn score`) on every joint and on the
+model, the others by the self-tuning estimate) and by `motionrnn smooth`'s default, the self-tuning
+smoother (every joint, at the file's own rate, offline and `--online`). Each result is scored against the file (`motionrnn score`) on every joint and on the
 model's joints. Run by hand after `make repro`:
 
     python benchmarks/user_workflow.py [--noise webcam] --output reports/benchmarks/user_workflow.md
@@ -47,8 +47,8 @@ def main() -> None:
         "view A": lambda a, b: a,
         "learned offline": lambda a, b: smooth_motions(offline, a, b).motion,
         "learned online": lambda a, b: smooth_motions(online, a, b, online=True).motion,
-        "--classical": lambda a, b: smooth_motions_classical(a, b).motion,
-        "--classical --online": lambda a, b: smooth_motions_classical(a, b, online=True).motion,
+        "self-tuning (default)": lambda a, b: smooth_motions_classical(a, b).motion,
+        "self-tuning --online": lambda a, b: smooth_motions_classical(a, b, online=True).motion,
     }
     scores = {(run, part): [] for run in runs for part in ("all", "model")}
     for name in names:
