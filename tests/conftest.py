@@ -29,6 +29,15 @@ def requires_data(*parts: str):
     )
 
 
+# The two runs of the whole pipeline take minutes: started first, they do not leave one worker
+# running them alone at the end of the suite.
+FIRST = ("tests/test_pipeline_smoke.py", "tests/test_own_data.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    items.sort(key=lambda item: item.nodeid.split("::")[0] not in FIRST)  # stable: the rest keep their order
+
+
 @pytest.fixture
 def rng():
     return np.random.default_rng(0)

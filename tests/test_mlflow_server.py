@@ -1,5 +1,6 @@
 """A real `mlflow server` on a loopback port with a temporary SQLite store: a smoke experiment
-logs to it over HTTP, and its run, params, metrics and artifacts are read back over the REST API."""
+(of the causal smoother) logs to it over HTTP, and its run, params, metrics and artifacts are read
+back over the REST API."""
 
 import json
 import socket
@@ -61,11 +62,14 @@ def server(tmp_path):
             process.kill()
 
 
-def test_a_smoke_experiment_is_read_back_over_the_rest_api(server, smoke_pipeline):
+def test_a_smoke_job_of_the_causal_smoother_is_read_back_over_the_rest_api(server, smoke_pipeline):
+    """The job draws its own views and evaluates the model it trained (not the offline one)."""
     root, cfg = smoke_pipeline
-    done = experiment(root, "experiment.name=served", f"hydra.run.dir={root / 'outputs' / 'served'}",
-                      *fixture_overrides(root, cfg, tracking_uri=server), timeout=120)
+    done = experiment(root, "task=smoother_online", "evaluation.classical=false", "experiment.name=served",
+                      f"hydra.run.dir={root / 'outputs' / 'served'}", *fixture_overrides(root, cfg, tracking_uri=server),
+                      timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
+    assert (root / "outputs" / "served" / "data" / "noisy" / "test.npz").is_file()
 
     exp = json.loads(get(server, "/api/2.0/mlflow/experiments/get-by-name", experiment_name="ablation"))["experiment"]
     request = urllib.request.Request(f"{server}/api/2.0/mlflow/runs/search", method="POST",
@@ -80,10 +84,11 @@ def test_a_smoke_experiment_is_read_back_over_the_rest_api(server, smoke_pipelin
     metrics = {m["key"]: m["value"] for m in run["data"]["metrics"]}
     tags = {t["key"]: t["value"] for t in run["data"]["tags"]}
     assert params["model.hidden_size"] == "16" and params["trainer.profile"] == "smoke"
-    assert metrics["result/l1"] > 0 and "val_loss" in metrics and tags["sweep"] == "served"
+    assert metrics["result/l1"] == metrics["test/lstm_online/l1"] > 0 and "val_loss" in metrics
+    assert tags["sweep"] == "served" and tags["task"] == "smoother_online"
 
     listed = json.loads(get(server, "/api/2.0/mlflow/artifacts/list", run_id=run_id, path="smoothing"))
     names = {Path(f["path"]).name for f in listed["files"]}
     assert {"metrics.json", "table.md", "frames.png"} <= names
     summary = json.loads(get(server, "/get-artifact", path="smoothing/metrics.json", run_uuid=run_id))
-    assert summary["methods"]["lstm"]["l1"] == pytest.approx(metrics["result/l1"])
+    assert summary["methods"]["lstm_online"]["l1"] == pytest.approx(metrics["result/l1"])

@@ -1,4 +1,5 @@
-"""The whole DVC pipeline, smoke profile, in a temporary copy of the repository: a stage that
+"""The whole DVC pipeline, smoke profile, in a temporary copy of the repository, on a few real files
+of each dataset (the full folders' ingestion is tested in test_integration_data): a stage that
 breaks cannot land."""
 
 import json
@@ -14,6 +15,25 @@ from tests.conftest import RAW, ROOT, requires_data
 
 pytestmark = [pytest.mark.integration, pytest.mark.slow]
 
+# Per split a few short takes: Human3.6M train S1, validation S11, test S5 on three of the
+# protocol's actions (Discussion is absent on S5); CMU iclone train subjects 2 and 5 (002_03 is
+# the one take too short to keep), validation subject 3, test 6.
+H36M_SUBSET = [f"{subject}/{action}_{sub}.txt.gz" for subject in ("S1", "S5", "S11")
+               for action in ("walking", "eating", "smoking") for sub in (1, 2)]
+ICLONE_SUBSET = ["002_01", "002_02", "002_03", "005_03", "005_16", "003_01", "003_02", "006_04", "006_05"]
+
+
+def link_raw_subset(raw: Path) -> None:
+    """``raw`` as a folder of links to the subset's files (and the small CMU folders whole)."""
+    for name in H36M_SUBSET:
+        (raw / "h36m" / name).parent.mkdir(parents=True, exist_ok=True)
+        (raw / "h36m" / name).symlink_to(RAW.resolve() / "h36m" / name)
+    (raw / "cmu" / "iclone").mkdir(parents=True)
+    for name in ICLONE_SUBSET:
+        (raw / "cmu" / "iclone" / f"{name}.bvh").symlink_to(RAW.resolve() / "cmu" / "iclone" / f"{name}.bvh")
+    for name in ("asfamc", "bvh", "cmu_index.csv"):
+        (raw / "cmu" / name).symlink_to(RAW.resolve() / "cmu" / name)
+
 
 @requires_data("h36m")
 @requires_data("cmu", "iclone")
@@ -25,8 +45,7 @@ def test_smoke_profile_dvc_repro_of_the_whole_pipeline(tmp_path):
         target.parent.mkdir(parents=True, exist_ok=True)
         if (ROOT / name).is_file():
             shutil.copy2(ROOT / name, target)
-    (copy / "data").mkdir(exist_ok=True)
-    (copy / "data" / "raw").symlink_to(RAW.resolve())
+    link_raw_subset(copy / "data" / "raw")
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ.get('PATH', '')}")
 
     def run(*cmd):
@@ -39,7 +58,7 @@ def test_smoke_profile_dvc_repro_of_the_whole_pipeline(tmp_path):
     run("dvc", "repro", "--force")
     assert "up to date" in run("dvc", "status")  # a second run would do nothing
     summary = json.loads((copy / "reports/data/summary.json").read_text())
-    assert summary["h36m"]["motions"] == 189 and summary["cmu_iclone"]["motions"] == 48
+    assert summary["h36m"]["motions"] == len(H36M_SUBSET) and summary["cmu_iclone"]["motions"] == len(ICLONE_SUBSET) - 1
     for report in ("reports/prediction/metrics.json", "reports/smoothing/metrics.json", "reports/train/predictor.json",
                    "reports/train/smoother.json", "reports/smoothing/frames.png", "reports/ablation/noise_cell.png"):
         assert (copy / report).is_file(), report

@@ -2,12 +2,11 @@
 beside the published ones, config errors named by key, and none of the smoother's code loaded."""
 
 import json
-import subprocess
-import sys
 
 import pytest
 
 from motionrnn.errors import ConfigError
+from motionrnn.pipeline.codedeps import import_closure
 from motionrnn.pipeline.settings import parse
 from motionrnn.pipeline.training import train
 from tests.conftest import ROOT
@@ -93,11 +92,9 @@ def test_a_bad_evaluation_setting_names_its_key(trained, key, value, message):
 
 @pytest.mark.slow
 def test_the_stage_module_imports_none_of_the_smoother_stack():
-    code = ("import sys, motionrnn.pipeline.stages.evaluate_predictor; "
-            "print('\\n'.join(m for m in sys.modules if m.startswith('motionrnn')))")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                          env={"PYTHONPATH": str(ROOT / "src"), "PATH": "/usr/bin:/bin", "OMP_NUM_THREADS": "1"})
-    loaded = done.stdout.split()
+    # Its static import closure (imports inside functions included), as dvc.yaml's code deps are.
+    loaded = ["motionrnn." + ".".join(path.with_suffix("").parts).removesuffix(".__init__")
+              for path in import_closure("motionrnn.pipeline.stages.evaluate_predictor")]
     assert "motionrnn.pipeline.evaluate_prediction" in loaded
     smoother_stack = ("motionrnn.inference", "motionrnn.baselines", "motionrnn.data.noise", "motionrnn.io.views",
                       "motionrnn.evaluation.smoothing", "motionrnn.evaluation.noise", "motionrnn.pipeline.evaluate_smoothing",

@@ -1,5 +1,6 @@
 """The experiment app's sweeps on tiny fixture data: nested MLflow runs, parallel joblib jobs on
-one SQLite store, a failing job recorded as failed, and the ablation report read back."""
+one SQLite store, failing jobs recorded as failed, and the ablation report read back (a job of the
+causal smoother: tests/test_mlflow_server.py)."""
 
 import subprocess
 import sys
@@ -27,68 +28,45 @@ def experiment(root, *args, timeout=600):
 
 
 @pytest.mark.slow
-def test_two_joblib_jobs_on_a_new_sqlite_store_are_both_recorded_under_one_parent(smoke_pipeline):
+def test_parallel_jobs_on_a_new_sqlite_store_one_parent_failed_jobs_recorded_and_the_report(smoke_pipeline):
+    """One sweep of four jobs, two at a time (joblib), of which two fail their configuration."""
     root, cfg = smoke_pipeline
     uri = f"sqlite:///{root / 'joblib.db'}"
     # The default sweep folder (multirun/par/<time>-<pid>): the workers must resolve it as the launcher did.
     done = experiment(root, "-m", "hydra/launcher=parallel", "hydra.launcher.n_jobs=2", "experiment.name=par",
-                      "model.cell=lstm,gru", *fixture_overrides(root, cfg, uri))
+                      "model.cell=lstm,gru", "noise.p=0.02,1.5", *fixture_overrides(root, cfg, uri))
     assert done.returncode == 0, done.stderr[-3000:]
     assert "Joblib.Parallel(n_jobs=2" in done.stdout + done.stderr
     client = mlflow.MlflowClient(tracking_uri=uri)
     parent, jobs = sweep_runs(client, "ablation", "par")
-    assert parent is not None and parent.info.status == "FINISHED"
-    assert parent.data.params["model.cell"] == "lstm,gru" and parent.data.tags["jobs_finished"] == "2"
-    assert sorted(j.data.tags["cell"] for j in jobs) == ["gru", "lstm"]
-    for job in jobs:
-        assert job.info.status == "FINISHED" and job.data.tags[PARENT_TAG] == parent.info.run_id
+    assert parent is not None and parent.info.status == "FINISHED"  # some jobs finished
+    assert parent.data.params["model.cell"] == "lstm,gru"
+    assert parent.data.tags["jobs_finished"] == "2" and parent.data.tags["jobs_failed"] == "2"
+    assert all(job.data.tags[PARENT_TAG] == parent.info.run_id for job in jobs)
+    failed = [j for j in jobs if j.info.status == "FAILED"]
+    assert sorted(j.data.tags["cell"] for j in failed) == ["gru", "lstm"]
+    assert all("noise.p" in j.data.tags["error"] and "noise.p=1.5" in j.data.tags["overrides"] for j in failed)
+    finished = [j for j in jobs if j.info.status == "FINISHED"]
+    assert sorted(j.data.tags["cell"] for j in finished) == ["gru", "lstm"]
+    for job in finished:
         assert job.data.params["model.cell"] == job.data.tags["cell"]  # the training's params, in the job's run
         assert job.data.metrics["result/l1"] > 0 and f"test/{job.data.tags['cell']}/l1" in job.data.metrics
         assert "val_loss" in job.data.metrics
         assert "smoothing" in [a.path for a in client.list_artifacts(job.info.run_id)]
     # One sweep folder, where each job drew its own views into its own folder.
     (sweep_dir,) = (root / "multirun" / "par").iterdir()
-    assert (sweep_dir / "0" / "data" / "noisy" / "test.npz").is_file() and (sweep_dir / "1").is_dir()
-
-
-@pytest.mark.slow
-def test_a_job_of_the_causal_smoother_draws_its_views_and_evaluates_that_model(smoke_pipeline):
-    root, cfg = smoke_pipeline
-    uri = f"sqlite:///{root / 'online.db'}"
-    done = experiment(root, "task=smoother_online", "evaluation.classical=false", "experiment.name=online",
-                      f"hydra.run.dir={root / 'outputs' / 'online'}", *fixture_overrides(root, cfg, uri))
-    assert done.returncode == 0, done.stderr[-3000:]
-    client = mlflow.MlflowClient(tracking_uri=uri)
-    (run,) = client.search_runs([client.get_experiment_by_name("ablation").experiment_id])
-    assert run.info.status == "FINISHED" and run.data.tags["task"] == "smoother_online"
-    assert run.data.metrics["result/l1"] == run.data.metrics["test/lstm_online/l1"] > 0
-    assert (root / "outputs" / "online" / "data" / "noisy" / "test.npz").is_file()
-
-
-@pytest.mark.slow
-def test_a_failing_job_is_recorded_as_failed_and_the_sweep_goes_on_then_the_report(smoke_pipeline):
-    root, cfg = smoke_pipeline
-    done = experiment(root, "-m", "experiment.name=seeds", f"hydra.sweep.dir={root / 'multirun' / 'seeds'}",
-                      "seed=0,1", "noise.p=0.02,1.5", *fixture_overrides(root, cfg))
-    assert done.returncode == 0, done.stderr[-3000:]
-    client = mlflow.MlflowClient(tracking_uri=cfg["mlflow"]["tracking_uri"])
-    parent, jobs = sweep_runs(client, "ablation", "seeds")
-    assert sorted(j.info.status for j in jobs) == ["FAILED", "FAILED", "FINISHED", "FINISHED"]
-    failed = [j for j in jobs if j.info.status == "FAILED"]
-    assert all("noise.p" in j.data.tags["error"] and "noise.p=1.5" in j.data.tags["overrides"] for j in failed)
-    assert parent.data.tags["jobs_failed"] == "2"
+    assert (sweep_dir / "0" / "data" / "noisy" / "test.npz").is_file() and (sweep_dir / "2").is_dir()
 
     params = dict(cfg, paths=dict(cfg["paths"], reports=str(root / "reports")),
-                  mlflow=dict(cfg["mlflow"], sweep_experiment="ablation"))
+                  mlflow=dict(cfg["mlflow"], tracking_uri=uri, sweep_experiment="ablation"))
     (root / "params.yaml").write_text(yaml.safe_dump(params))
-    report = subprocess.run([sys.executable, "-m", "motionrnn.pipeline.stages.ablation", "--sweep", "seeds"], cwd=root,
+    report = subprocess.run([sys.executable, "-m", "motionrnn.pipeline.stages.ablation", "--sweep", "par"], cwd=root,
                             capture_output=True, text=True)
     assert report.returncode == 0, report.stderr
-    text = (root / "reports" / "ablation" / "seeds.md").read_text()
-    row = next(line for line in text.splitlines() if line.startswith("| smoother | 0.02 |"))
-    assert "| 2 |" in row and "±" in row  # two seeds pooled into one configuration
+    text = (root / "reports" / "ablation" / "par.md").read_text()
+    assert [line.split(" | ")[1] for line in text.splitlines() if line.startswith("| smoother | ")] == ["lstm", "gru"]
     assert "## Jobs that did not finish (2)" in text and parent.info.run_id in text
-    assert (root / "reports" / "ablation" / "seeds.png").read_bytes()[:4] == b"\x89PNG"
+    assert (root / "reports" / "ablation" / "par.png").read_bytes()[:4] == b"\x89PNG"
     missing = subprocess.run([sys.executable, "-m", "motionrnn.pipeline.stages.ablation", "--sweep", "nope"], cwd=root,
                              capture_output=True, text=True)
     assert missing.returncode == 2 and "no sweep 'nope'" in missing.stderr and "Traceback" not in missing.stderr

@@ -8,13 +8,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import torch
-
 from motionrnn.io.files import atomic_output, write_text
 from motionrnn.pipeline.config import load_settings
-from motionrnn.pipeline.evaluate_prediction import evaluate_predictor
 from motionrnn.pipeline.stages import run_stage
-from motionrnn.pipeline.tracking import log_evaluation
 
 SKIPPED = "pipeline.predictor is false"  # as train_predictor's report says (stages/train.py)
 
@@ -43,6 +39,12 @@ def main() -> None:
     if not settings.pipeline.predictor:
         write_skipped(Path(settings.paths.reports) / "prediction")
         return
+    # Imported here: a skipped stage (setup=own_data) need not load torch, Lightning and MLflow.
+    import torch
+
+    from motionrnn.pipeline.evaluate_prediction import evaluate_predictor
+    from motionrnn.pipeline.tracking import log_evaluation
+
     torch.set_num_threads(settings.trainer.threads)
     out, metrics = evaluate_predictor(settings)
     log_evaluation(settings, "predictor", metrics, out)
