@@ -192,3 +192,44 @@ def test_bad_input_raises_a_clear_value_error(rng, change, message):
     args = change(view(rng, clean), view(rng, clean), every_frame(clean), every_frame(clean), FPS)
     with pytest.raises(ValueError, match=message):
         self_tuning_smooth(*args)
+
+
+def sharp_turns(frames, fps, joints=4, amplitude_deg=60.0, period_s=1.0):
+    """Each joint about its own axis by a triangle wave: its speed flips every half period, a
+    manoeuvre beyond any constant-velocity model at a low frame rate."""
+    t = np.arange(frames) / fps
+    angle = np.radians(amplitude_deg) * (2 * np.abs(2 * ((t / period_s) % 1) - 1) - 1)
+    axes = np.eye(3)[np.arange(joints) % 3]
+    xyzw = Rotation.from_rotvec((angle[:, None, None] * axes[None]).reshape(-1, 3)).as_quat().reshape(frames, joints, 4)
+    return np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
+
+
+def test_one_view_at_a_low_rate_follows_sharp_turns_and_gates_only_its_lost_frames(rng):
+    fps = 24.0
+    clean = sharp_turns(480, fps)
+    a, lost = view(rng, clean, std=0.005, bias=0.0, spikes=0.01, lost=True)
+    valid = every_frame(clean)
+    out, report = self_tuning_smooth(a, np.zeros_like(a), valid, ~valid, fps)
+    # the turns are taken as manoeuvres (the next frame goes on from them), not as lost frames
+    assert np.all(report.gated[0] < 3 * lost.mean() + 0.005), report.gated[0]
+    assert np.all(report.manoeuvres > 0)
+    assert angle_deg(out, clean)[~lost].mean() < angle_deg(a, clean)[~lost].mean()
+    # the lost frames (random rotations) are still gated and bridged (but for those at a turn)
+    assert np.median(angle_deg(out, clean)[lost]) < 2.0
+    # online (causal) the next frame is not known: no manoeuvres of one view
+    _, causal = self_tuning_smooth(a, np.zeros_like(a), valid, ~valid, fps, online=True)
+    assert np.all(causal.manoeuvres == 0)
+
+
+def test_noisy_views_at_a_high_rate_are_not_taken_for_dead_ones(rng):
+    """At 240 fps views with 0.02 of white noise move more per frame than a body does; pure noise
+    moves far more still."""
+    fps = 240.0
+    clean = smooth_motion(rng, frames=1200, fps=fps)
+    a, b = view(rng, clean, std=0.02), view(rng, clean, std=0.02)
+    valid = every_frame(clean)
+    out, report = self_tuning_smooth(a, b, valid, valid, fps)
+    assert report.views == ("both",) * 4
+    dead = qnormalize(rng.normal(size=clean.shape))
+    _, with_dead = self_tuning_smooth(a, dead, valid, valid, fps)
+    assert with_dead.views == ("a",) * 4

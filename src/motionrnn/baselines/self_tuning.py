@@ -12,7 +12,8 @@ of standard deviation ``r``. Per joint:
    out. r is the robust scale of the rest (median of its squared norm in the tangent space, 3
    degrees of freedom): lost tracking does not count. The fraction of frames beyond 4 sigma is the
    outlier rate. A view that is continuous in fewer than half its frame pairs (it moves faster
-   than a body can: a dead view of pure noise) is dropped for that joint.
+   than a body can, and more than DEAD_STEP a frame: a dead view of pure noise) is dropped for
+   that joint.
 2. q by maximum likelihood of the filter's innovations: an octave grid of cut-off frequencies
    (0.05 Hz to Nyquist) for all joints in one compiled pass (the candidates as extra columns),
    then the half-octaves beside each joint's best, and a parabola through the three. The
@@ -32,9 +33,12 @@ of standard deviation ``r``. Per joint:
 One view (the other absent, invalid or dead for a joint): r cannot come from a difference, so
 both r and q are estimated by maximum likelihood of that view's innovations (maximised over the
 noise scale in closed form for each candidate bandwidth, in two rounds so that the gates use the
-final scale), at an outlier rate of ONE_VIEW_OUTLIER_P and without manoeuvres (one view cannot
-tell a jump from an outlier). A joint with too few frames for any estimate takes the median r of
-the file's other joints (else DEFAULT_R).
+final scale), at an outlier rate of ONE_VIEW_OUTLIER_P. One view tells a manoeuvre from a lost
+frame by the frame after it: a manoeuvre goes on from where it went (the next frame is nearer to
+it than to its prediction, within the speed limit), a lost frame is followed by one back on the
+track; a frame of one view may thus be a manoeuvre offline, never online (the next frame is not
+known yet). A joint with too few frames for any estimate takes the median r of the file's other
+joints (else DEFAULT_R).
 
 ``online``: the causal forward filter, every parameter estimated on the first
 ONLINE_FIT_SECONDS of the file: the estimates of those frames use frames up to the end of that
@@ -70,6 +74,8 @@ DEFAULT_R = 0.01           # a joint too short to estimate, in a file with no ot
 LOWEST_HZ = 0.05           # the lowest cut-off frequency tried (a static joint wants the lowest)
 ONLINE_FIT_SECONDS = 5.0
 DEAD_CONTINUITY = 0.5      # a view continuous in fewer of its frame pairs than this is dead
+DEAD_STEP = 0.25           # continuous: no faster than a body moves, or than this (about 29 deg) a frame:
+                           # at high rates noisy views of a body move more per frame than it does
 MIN_FRAMES = 3             # for an estimate of a joint's r
 
 _LOG_2PI = math.log(2 * math.pi)
@@ -113,14 +119,16 @@ def _begin(z, ok, i, j, r2, log_out, xq, xv, p, start_v):
 
 
 @njit(cache=True, fastmath=True)
-def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, max_step2, start_v, begin, xq, xv, p, store,
-            prior_q, prior_v, prior_p, post_q, post_v, post_p, cut, loglik, single, events):
+def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead, max_step2, start_v, begin, xq, xv,
+            p, store, prior_q, prior_v, prior_p, post_q, post_v, post_p, cut, loglik, single, events):
     """The robust forward filter (frame units: dt = 1) over views (2, T, J, 4) and their usable
     cells ok (2, T, J); column n filters joint src[n] (several columns may filter one joint, with
     other parameters). Per column: the process noise of one frame ``noise`` (N, 3) = q [1/3, 1/2,
     1], the views' noise variances r2 (2, N) and outlier log densities log_out (2, N). The state
     xq, xv (N, 4) and covariance p (N, 3) = [p00, p01, p11] start from the prior given, or from
     _begin (``begin``). ``last_resort``: a manoeuvre only where both views would be lost.
+    ``lookahead``: a frame that one view alone measures may be a manoeuvre where that view's next
+    frame continues from it (offline; without, one view has no manoeuvres).
     ``store`` keeps every frame's prior and posterior and the restarts ``cut`` (T, N, ...).
     Accumulates per column the log-likelihood of the chosen hypotheses (loglik), the sum of
     d2 / s over single-view updates and their count (single (N, 2): the one-view fit of the noise
@@ -201,6 +209,28 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, max_step2
                     score = log_jump + _ln3(dm, dm / 3) + agree
                     if score > best:
                         best, choice, jump, s_best = score, _BOTH, True, dm / 3
+            elif lookahead and (ok_a or ok_b) and t + 1 < frames:
+                # One view: a manoeuvre where its next frame continues from this one (nearer to it
+                # than to this frame's prediction, within the speed limit); after a lost frame
+                # (an outlier) the next one is back on the track.
+                v = 0 if ok_a else 1
+                s = prior + r2[v, j]
+                if ok[v, t + 1, i] and d2[v] > 3 * s and (choice == _NONE or not last_resort):
+                    ahead = 0.0
+                    ahead_flipped = 0.0
+                    back = 0.0
+                    back_flipped = 0.0
+                    for c in range(4):
+                        w = views[v, t + 1, i, c]
+                        ahead += (w - views[v, t, i, c]) ** 2
+                        ahead_flipped += (w + views[v, t, i, c]) ** 2
+                        back += (w - xq[j, c]) ** 2
+                        back_flipped += (w + xq[j, c]) ** 2
+                    ahead = min(ahead, ahead_flipped)
+                    if ahead <= max_step2 and ahead < min(back, back_flipped):
+                        score = log_jump + _ln3(d2[v], d2[v] / 3)
+                        if score > best:
+                            best, choice, jump, s_best = score, v, True, d2[v] / 3
             loglik[j] += best
             if ok_a and choice != 0 and choice != _BOTH:
                 events[j, 0] += 1
@@ -235,8 +265,9 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, max_step2
                     r_used = r2[choice, j]
                     for c in range(4):
                         m[c] = nu[choice, c]
-                    single[j, 0] += d2[choice] / s_best
-                    single[j, 1] += 1
+                    if not jump:  # a manoeuvre's variance is the innovation's own: no evidence of the scale
+                        single[j, 0] += d2[choice] / s_best
+                        single[j, 1] += 1
                 if jump:  # this frame's process noise scaled up, in q's shape (position and velocity)
                     extra = s_best - (prior + r_used)
                     p[j, 0] += extra
@@ -427,9 +458,10 @@ class _Columns:
         return np.ascontiguousarray(self.q[:, None] * np.array([1 / 3, 1 / 2, 1.0]))
 
 
-def _run(views, ok, cols: _Columns, fps: float, store: bool, prior=None, last_resort=False):
+def _run(views, ok, cols: _Columns, fps: float, store: bool, prior=None, last_resort=False, lookahead=True):
     """One forward pass: the final state (xq, xv, p), loglik, single, events and, with ``store``,
-    every frame's (prior q, v, p, posterior q, v, p) and the restarts."""
+    every frame's (prior q, v, p, posterior q, v, p) and the restarts. ``lookahead``: see _filter
+    (off for a causal estimate)."""
     n, frames = len(cols.src), ok.shape[1]
     shape = (frames if store else 1, n)
     xq, xv, p = np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 3))
@@ -438,7 +470,7 @@ def _run(views, ok, cols: _Columns, fps: float, store: bool, prior=None, last_re
     kept = [np.empty(shape + (k,)) for k in (4, 4, 3, 4, 4, 3)]
     cut = np.zeros(shape, np.bool_)
     loglik, single, events = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 4), np.int64)
-    _filter(views, ok, cols.src, cols.noise, cols.r2, cols.log_out, math.log(MANOEUVRE_P), last_resort,
+    _filter(views, ok, cols.src, cols.noise, cols.r2, cols.log_out, math.log(MANOEUVRE_P), last_resort, lookahead,
             (_MAX_SPEED / fps) ** 2, _START_SPEED2 / fps**2, prior is None, xq, xv, p, store, *kept, cut, loglik,
             single, events)
     return (xq, xv, p), loglik, single, events, (kept, cut)
@@ -525,7 +557,7 @@ class _Fitted:
 
 def _estimate(views, ok, fps) -> _Fitted:
     """Every parameter of every joint, from the views (2, T, J, 4) and their usable cells."""
-    continuity = _continuity(views, ok, (_MAX_SPEED / fps) ** 2)
+    continuity = _continuity(views, ok, max(_MAX_SPEED / fps, DEAD_STEP) ** 2)
     dead = (continuity < DEAD_CONTINUITY) & (continuity[::-1] >= DEAD_CONTINUITY)  # not where both are
     ok = ok & ~dead[:, None, :]
     bias, r, outlier = _two_view_noise(views, ok)
@@ -556,7 +588,8 @@ def self_tuning_smooth(view_a, view_b, valid_a, valid_b, fps: float, online: boo
     q = Q_SCALE * fitted.q
     cols = _Columns(np.arange(joints), q, np.stack([fitted.r, fitted.r]) ** 2, fitted.log_out)
     prior = None if online or frames < 2 else _prior_from_backward(views, ok, cols, fps)
-    _, _, _, events, ((pq, pv, pp, sq, sv, sp), cut) = _run(views, ok, cols, fps, True, prior, last_resort=True)
+    _, _, _, events, ((pq, pv, pp, sq, sv, sp), cut) = _run(views, ok, cols, fps, True, prior, last_resort=True,
+                                                            lookahead=not online)
     if not online:
         smoothed = np.empty_like(sq)
         _rts(pq, pv, pp, sq, sv, sp, cut, smoothed)
