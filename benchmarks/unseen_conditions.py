@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from motionrnn.baselines import filters
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.data.resample import resample
+from motionrnn.evaluation.rates import three_line
 from motionrnn.inference import smooth_motions_classical, synthetic_recording
 from motionrnn.io import read_motion
 from motionrnn.scoring import score
@@ -58,12 +58,6 @@ NOISES = {
 MAX_SECONDS = 30.0  # of each take, to keep the run short
 
 
-def three_line(a: np.ndarray, b: np.ndarray | None) -> np.ndarray:
-    views = [filters.median(a, 3)] + ([filters.median(b, 3)] if b is not None else [])
-    fused = filters.fuse(views[0], views[-1], np.ones(len(a), bool), np.full(len(a), b is not None))
-    return filters.savgol(fused, 5, 2)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--output", type=Path)
@@ -83,12 +77,13 @@ def main() -> None:
                     if views == 1 and noise_name != "paper":
                         continue
                     scores = {"self-tuning": [], "three-line": []}
+                    line_filter = three_line(5, 2)  # the reference, untuned
                     for truth in clean:
                         a = synthetic_recording(truth, 1, noise)
                         b = synthetic_recording(truth, 2, noise) if views == 2 else None
                         smoothed = smooth_motions_classical(a, b).motion
-                        line = truth.with_frames(three_line(a.rotations, None if b is None else b.rotations),
-                                                 a.root_positions, truth.fps)
+                        line = line_filter(a.rotations, (a if b is None else b).rotations, True, b is not None, truth.fps, None)
+                        line = truth.with_frames(line, a.root_positions, truth.fps)
                         scores["self-tuning"].append(score(smoothed, truth, None, unit_mm))
                         scores["three-line"].append(score(line, truth, None, unit_mm))
                     row = {"skeleton": skeleton, "fps": rate, "noise": noise_name, "views": views, "takes": len(clean)}

@@ -228,7 +228,7 @@ def test_noisy_views_at_a_high_rate_are_not_taken_for_dead_ones(rng):
     clean = smooth_motion(rng, frames=1200, fps=fps)
     a, b = view(rng, clean, std=0.02), view(rng, clean, std=0.02)
     valid = every_frame(clean)
-    out, report = self_tuning_smooth(a, b, valid, valid, fps)
+    _, report = self_tuning_smooth(a, b, valid, valid, fps)
     assert report.views == ("both",) * 4
     dead = qnormalize(rng.normal(size=clean.shape))
     _, with_dead = self_tuning_smooth(a, dead, valid, valid, fps)
