@@ -11,7 +11,7 @@ from motionrnn.data.noise import motion_rng, synthesize_view
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.geometry.kinematics import global_rotations
 from motionrnn.geometry.quaternion import from_expmap, qnormalize
-from motionrnn.inference import load_checkpoint, smooth_motions, smooth_views
+from motionrnn.inference import load_checkpoint, smooth_motions, smooth_motions_classical, smooth_views
 from motionrnn.io.bvh import read_bvh, write_bvh
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.models.tasks import PredictorTask
@@ -88,7 +88,10 @@ def test_smooth_round_trip_keeps_the_hierarchy_and_beats_both_views(files, tmp_p
     twist_error = [np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(m.rotations[:, 2] * truth.rotations[:, 2], -1)), 0, 1)))
                    .mean() for m in (smoothed, a)]
     assert twist_error[0] < 0.7 * twist_error[1], twist_error
-    assert np.allclose(smoothed.root_positions, (a.root_positions + b.root_positions) / 2, atol=1e-5)
+    # the root's trajectory is smoothed too (whatever smooths the rotations): nearer than the views' mean
+    root_error = [np.linalg.norm(root - truth.root_positions, axis=-1).mean()
+                  for root in (smoothed.root_positions, (a.root_positions + b.root_positions) / 2)]
+    assert root_error[0] < 0.7 * root_error[1], root_error
 
 
 def test_classical_smoothing_needs_no_model_and_takes_any_skeleton_and_frame_rate(files, tmp_path, capsys):
@@ -127,6 +130,35 @@ def test_smooth_with_no_options_is_the_self_tuning_smoother_and_reports_what_it_
     assert report["method"] == "self-tuning" and report["checkpoint"] is None
     assert [row["joint"] for row in report["self_tuning"]] == list(read_bvh(files["a"]).skeleton.names)
     assert all(row["views"] == "both" and row["noise_deg"] > 0 and row["cutoff_hz"] > 0 for row in report["self_tuning"])
+    # the root's jitter (0.01 units in each view) is measured from the views' disagreement
+    [root] = report["positions"]
+    assert root["column"] == "root" and root["views"] == "both" and 0.007 < root["noise"] < 0.013, root
+    assert "root position: noise" in line
+
+
+def test_positions_that_move_are_smoothed_and_those_that_stay_put_are_kept(tmp_path):
+    """Translation channels of a joint other than the root (a stretching arm) are smoothed like the
+    root's trajectory; a still root and translations that are their OFFSETs stay exactly as they are."""
+    truth = recording()
+    frames, joints = truth.num_frames, truth.skeleton.num_joints
+    stretch = np.tile(truth.skeleton.offsets, (frames, 1, 1))
+    stretch[:, 4, 0] += 0.1 * np.sin(np.arange(frames) / 10)  # "arm" slides along its bone
+    still = np.tile([0.0, 1.0, 0.0], (frames, 1))
+    truth = truth.with_frames(truth.rotations, still, truth.fps, stretch)
+    views = []
+    for seed in (1, 2):
+        jitter = np.zeros((frames, joints, 3))
+        jitter[:, 4] = np.random.default_rng(seed).normal(scale=0.01, size=(frames, 3))
+        views.append(noisy(truth, seed).with_frames(noisy(truth, seed).rotations, still, truth.fps, stretch + jitter))
+    result = smooth_motions_classical(*views)
+    out = result.motion
+    assert np.array_equal(out.root_positions, still)
+    kept = [j for j in range(joints) if j != 4]
+    assert np.array_equal(out.translations[:, kept], stretch[:, kept])
+    errors = [np.linalg.norm(t[:, 4] - stretch[:, 4], axis=-1).mean()
+              for t in (out.translations, (views[0].translations + views[1].translations) / 2)]
+    assert errors[0] < 0.6 * errors[1], errors
+    assert result.positions.names == ["arm"]
 
 
 def test_one_recording_is_smoothed_alone(files, tmp_path, capsys):

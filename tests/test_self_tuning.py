@@ -3,7 +3,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from motionrnn.baselines import filters
-from motionrnn.baselines.self_tuning import ONLINE_FIT_SECONDS, self_tuning_smooth
+from motionrnn.baselines.self_tuning import ONLINE_FIT_SECONDS, self_tuning_positions, self_tuning_smooth
 from motionrnn.geometry.quaternion import qnormalize
 
 FPS = 30.0
@@ -233,3 +233,41 @@ def test_noisy_views_at_a_high_rate_are_not_taken_for_dead_ones(rng):
     dead = qnormalize(rng.normal(size=clean.shape))
     _, with_dead = self_tuning_smooth(a, dead, valid, valid, fps)
     assert with_dead.views == ("a",) * 4
+
+
+def trajectory(rng, frames=600, fps=60.0):
+    """A root's path in centimetres (T, 1, 3): walking along x, swaying and bobbing."""
+    t = np.arange(frames)[:, None] / fps
+    return np.concatenate([100 * np.sin(0.5 * t), 90 + 5 * np.sin(3 * t), 20 * t], axis=1)[:, None]
+
+
+def position_view(rng, clean, std=1.0, bias=0.5, lost=0.01, jump=80.0):
+    """clean + a bias + white noise, with a fraction ``lost`` of the frames anywhere within ``jump``."""
+    noisy = clean + rng.normal(0, bias, 3) + rng.normal(0, std, clean.shape)
+    frames = rng.random(len(clean)) < lost
+    noisy[frames] += rng.uniform(-jump, jump, (frames.sum(), 1, 3))
+    return noisy
+
+
+def test_positions_are_smoothed_with_their_noise_measured_and_lost_ones_gated_in_any_unit(rng):
+    clean = trajectory(rng)
+    a, b = position_view(rng, clean), position_view(rng, clean)
+    ones = every_frame(clean)
+    estimate, report = self_tuning_positions(a, b, ones, ones, 60.0, size=170.0)
+    error = np.linalg.norm(estimate - clean, axis=-1).mean()
+    mean_error = np.linalg.norm((a + b) / 2 - clean, axis=-1).mean()
+    assert error < 0.3 * mean_error, (error, mean_error)
+    assert np.allclose(report.r, 1.0, rtol=0.15) and report.views == ("both",)
+    assert 0.005 <= report.gated.min() and report.gated.max() <= 0.02  # the 1 % lost frames, each view's
+    # The same file in metres (size too) is smoothed alike: nothing depends on the unit.
+    in_metres, _ = self_tuning_positions(a / 100, b / 100, ones, ones, 60.0, size=1.7)
+    assert np.allclose(in_metres * 100, estimate, rtol=1e-6, atol=1e-6)
+    # One view: its noise from its own innovations; its bias stays (only a second view shows it).
+    alone, one = self_tuning_positions(a, np.zeros_like(a), ones, ~ones, 60.0, size=170.0)
+    assert one.views == ("a",) and np.allclose(one.r, 1.0, rtol=0.3)
+    raw = np.linalg.norm(a - clean, axis=-1).mean()
+    assert np.linalg.norm(alone - clean, axis=-1).mean() < 0.5 * raw
+    with pytest.raises(ValueError, match="size must be positive"):
+        self_tuning_positions(a, b, ones, ones, 60.0, size=0.0)
+    with pytest.raises(ValueError, match=r"\(frames, joints, 3\)"):
+        self_tuning_positions(np.ones((5, 1, 4)), np.ones((5, 1, 4)), np.ones(5, bool), np.ones(5, bool), 60.0, 1.0)

@@ -66,6 +66,7 @@ def _smooth(args: argparse.Namespace) -> None:
     write_bvh(result.motion, out)
     mode = "causally (each frame from the frames up to it)" if args.online else "offline"
     noise = f" ({inference.noise_summary(result.noise)})" if result.noise is not None else ""
+    noise += f"; {inference.position_summary(result.positions)}"
     if note:
         print(f"motionrnn: note: {note}", file=sys.stderr)
     print(f"{out}: {result.motion.num_frames} frames at {result.motion.fps:g} fps; {what}{noise}, {mode}: "
@@ -76,7 +77,8 @@ def _smooth(args: argparse.Namespace) -> None:
                    "checkpoint": str(checkpoint) if result.method == "learned" else None,
                    "seconds": round(result.model_seconds, 4),
                    "self_tuning": None if result.noise is None else
-                   inference.noise_details(result.noise, result.noise_joints)}
+                   inference.noise_details(result.noise, result.noise_joints),
+                   "positions": inference.position_details(result.positions)}
         write_text(args.report, json.dumps(details, indent=2) + "\n")
 
 

@@ -1,6 +1,8 @@
 """Trained models on new motions: load a checkpoint with the skeleton and frame rate it was
 trained on, smooth two recordings of one performance (offline, or online frame by frame with
-carried state), and continue a motion with the predictor.
+carried state), and continue a motion with the predictor. Positions (the root's trajectory, joint
+translation channels) are smoothed by the self-tuning smoother of positions, whatever smooths
+the rotations.
 
 Inputs keep their own hierarchy and frame rate: the joints the model sees are selected (folding
 the others in, as ingestion does), resampled to the model's rate, and the result is resampled
@@ -154,6 +156,64 @@ class Smoothed:
     method: str            # what smoothed the joints: "self-tuning" or "learned"
     noise: NoiseReport | None = None  # the self-tuning smoother's estimates, of the joints it smoothed
     noise_joints: list[str] | None = None  # ... their names
+    positions: Positions | None = None  # the smoothed positions and their estimates
+
+
+@dataclass
+class Positions:
+    """A motion's positions smoothed: the root's trajectory (T, 3), the joints' translations
+    (T, J, 3; None without translation channels), and the self-tuning estimates (NoiseReport, r
+    in the file's unit) of the columns that move, named ``names`` ("root" or a joint's name);
+    None where nothing moves."""
+
+    root: np.ndarray
+    translations: np.ndarray | None
+    noise: NoiseReport | None
+    names: list[str]
+
+
+def body_size(motion: Motion) -> float:
+    """A length that scales the positions' smoother: the diagonal of the bounding box of the
+    skeleton at rest (its OFFSETs, the root's own left out), else of the root's trajectory, else 1."""
+    skel = motion.skeleton
+    rest = np.zeros((skel.num_joints, 3))
+    for j, parent in enumerate(skel.parents):
+        if parent >= 0:
+            rest[j] = rest[parent] + skel.offsets[j]
+    for points in (rest, motion.root_positions):
+        size = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+        if np.isfinite(size) and size > 0:
+            return size
+    return 1.0
+
+
+def smooth_positions(view_a: Motion, view_b: Motion | None, online: bool = False) -> Positions:
+    """The root's trajectory and the joints' translation channels of one or two recordings of
+    one performance (same skeleton, frames and rate) smoothed by the self-tuning smoother of
+    positions (baselines.self_tuning.self_tuning_positions: noise, bias and lost positions from
+    these recordings, at their frame rate); a column that stays put in every view (a fixed root,
+    a translation that is its OFFSET) is the views' mean, as it was."""
+    from motionrnn.baselines.self_tuning import self_tuning_positions
+
+    views = [view_a] if view_b is None else [view_a, view_b]
+    translating = all(v.translations is not None for v in views)
+    columns = [np.concatenate([v.root_positions[:, None], v.translations[:, 1:] if translating else
+                               np.zeros((v.num_frames, 0, 3))], axis=1) for v in views]
+    mean = sum(columns) / len(columns)
+    moving = np.flatnonzero(np.any([np.ptp(c, axis=0).max(axis=-1) > 0 for c in columns], axis=0))
+    out, noise = mean.copy(), None
+    if moving.size:
+        a = columns[0][:, moving]
+        b = columns[1][:, moving] if view_b is not None else np.zeros_like(a)
+        valid = np.ones(view_a.num_frames, dtype=bool)
+        out[:, moving], noise = self_tuning_positions(a, b, valid, valid & (view_b is not None), view_a.fps,
+                                                      body_size(view_a), online)
+    names = ["root"] + list(view_a.skeleton.names[1:])
+    translations = None
+    if translating:
+        translations = view_a.translations.copy()
+        translations[:, 1:] = out[:, 1:]
+    return Positions(out[:, 0], translations, noise, [names[k] for k in moving])
 
 
 def _paired(view_a: Motion, view_b: Motion | None) -> tuple[Motion, Motion | None]:
@@ -171,11 +231,11 @@ def _paired(view_a: Motion, view_b: Motion | None) -> tuple[Motion, Motion | Non
     return view_a.take(slice(frames)), view_b.take(slice(frames))
 
 
-def _merged(view_a: Motion, view_b: Motion | None, smoothed: Motion, rest: Motion) -> Motion:
+def _merged(view_a: Motion, smoothed: Motion, rest: Motion, positions: Positions) -> Motion:
     """``smoothed``'s joints embedded into ``rest`` (on view A's hierarchy and frames: the rotations
-    of the other joints), the root position the views' mean (view A's when it is alone)."""
-    root = view_a.root_positions if view_b is None else (view_a.root_positions + view_b.root_positions) / 2
-    merged = embed_joints(view_a.with_frames(rest.rotations, root, view_a.fps), smoothed)
+    of the other joints), with the smoothed positions."""
+    merged = embed_joints(view_a.with_frames(rest.rotations, positions.root, view_a.fps, positions.translations),
+                          smoothed)
     merged.name = f"{view_a.name}_smoothed"
     return merged
 
@@ -185,7 +245,7 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
     """Smooth two recordings of one performance into one motion on view A's hierarchy and frame
     rate with a trained model (at its frame rate: the input is resampled to it and the estimate
     back). Joints the model does not see get the self-tuning estimate of both views
-    (``classical_estimate``, causal when ``online``); the root position is the mean of the views'.
+    (``classical_estimate``, causal when ``online``); the positions by ``smooth_positions``.
     View B is resampled to A's rate when they differ; the longer view is trimmed."""
     view_a, view_b = _paired(view_a, view_b)
     part_a, part_b = model_frames(view_a, trained), model_frames(view_b, trained)
@@ -200,8 +260,9 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
     rest, noise = classical_estimate(view_a, view_b, online) if unseen else (view_a, None)
     if noise is not None:  # the report covers the joints it smoothed for the output
         noise = noise_of_joints(noise, [view_a.skeleton.names.index(n) for n in unseen])
-    return Smoothed(_merged(view_a, view_b, at_input_rate, rest), part_a.num_frames, seconds, "learned", noise,
-                    unseen if unseen else None)
+    positions = smooth_positions(view_a, view_b, online)
+    return Smoothed(_merged(view_a, at_input_rate, rest, positions), part_a.num_frames, seconds, "learned", noise,
+                    unseen if unseen else None, positions)
 
 
 def classical_estimate(view_a: Motion, view_b: Motion | None, online: bool = False) -> tuple[Motion, NoiseReport]:
@@ -227,12 +288,37 @@ def noise_of_joints(noise: NoiseReport, joints: list[int]) -> NoiseReport:
                                manoeuvres=noise.manoeuvres[joints], restarts=noise.restarts[joints])
 
 
+def _span(values: np.ndarray) -> str:
+    low, high = f"{values.min():.2g}", f"{values.max():.2g}"
+    return low if low == high else f"{low}-{high}"
+
+
 def noise_summary(noise: NoiseReport) -> str:
     """The estimated noise levels in a few words, for the command's one line."""
-    degrees = np.degrees(2 * noise.r)
     gated = 100 * float(noise.gated.mean())
-    return (f"noise {degrees.min():.2g}-{degrees.max():.2g} deg, cut-off {noise.cutoff_hz.min():.2g}-"
-            f"{noise.cutoff_hz.max():.2g} Hz, {gated:.2g}% of measurements gated out")
+    return (f"noise {_span(np.degrees(2 * noise.r))} deg, cut-off {_span(noise.cutoff_hz)} Hz, {gated:.2g}% of "
+            "measurements gated out")
+
+
+def position_summary(positions: Positions) -> str:
+    """The positions' estimates in a few words (file units), for the command's one line."""
+    noise = positions.noise
+    if noise is None:
+        return "no position moves"
+    what = "root position" if positions.names == ["root"] else f"{len(positions.names)} position channels"
+    return (f"{what}: noise {_span(noise.r)} file units, cut-off {_span(noise.cutoff_hz)} Hz, "
+            f"{100 * float(noise.gated.mean()):.2g}% gated out")
+
+
+def position_details(positions: Positions) -> list[dict]:
+    """Per moving position column (the root, a joint's translation), what the self-tuning
+    smoother estimated (the --report file's rows; noise in the file's unit)."""
+    noise = positions.noise
+    return [] if noise is None else [
+        {"column": name, "views": noise.views[k], "noise": float(noise.r[k]), "cutoff_hz": round(float(noise.cutoff_hz[k]), 4),
+         "gated_a": round(float(noise.gated[0, k]), 5), "gated_b": round(float(noise.gated[1, k]), 5),
+         "manoeuvres": round(float(noise.manoeuvres[k]), 5), "restarts": round(float(noise.restarts[k]), 5)}
+        for k, name in enumerate(positions.names)]
 
 
 def noise_details(noise: NoiseReport, names: list[str]) -> list[dict]:
@@ -246,13 +332,14 @@ def noise_details(noise: NoiseReport, names: list[str]) -> list[dict]:
 
 def smooth_motions_classical(view_a: Motion, view_b: Motion | None, online: bool = False) -> Smoothed:
     """Smooth one or two recordings with no trained model: every joint of any skeleton, at the
-    files' own frame rate (``classical_estimate``). The root position is the mean of the views'."""
+    files' own frame rate (``classical_estimate``), and their positions (``smooth_positions``)."""
     view_a, view_b = _paired(view_a, view_b)
     started = time.perf_counter()
     smoothed, noise = classical_estimate(view_a, view_b, online)
+    positions = smooth_positions(view_a, view_b, online)
     seconds = time.perf_counter() - started
-    return Smoothed(_merged(view_a, view_b, smoothed, smoothed), view_a.num_frames, seconds, "self-tuning", noise,
-                    list(view_a.skeleton.names))
+    return Smoothed(_merged(view_a, smoothed, smoothed, positions), view_a.num_frames, seconds, "self-tuning", noise,
+                    list(view_a.skeleton.names), positions)
 
 
 @torch.no_grad()

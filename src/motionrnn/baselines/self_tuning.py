@@ -40,6 +40,11 @@ track; a frame of one view may thus be a manoeuvre offline, never online (the ne
 known yet). A joint with too few frames for any estimate takes the median r of the file's other
 joints (else DEFAULT_R).
 
+Positions (``self_tuning_positions``: a root's trajectory, translation channels) go through the
+same steps with three components that have no sign and no radial direction; what needs a length
+(the speed limit, the density of a lost position, the noise floor) is the rotations' constant
+times the body's size, so that the unit of the file does not matter.
+
 ``online``: the causal forward filter, every parameter estimated on the first
 ONLINE_FIT_SECONDS of the file: the estimates of those frames use frames up to the end of that
 span; every later frame uses only itself and earlier frames.
@@ -84,6 +89,37 @@ _CHI2_3_MEDIAN = 2.365974
 _START_SPEED2 = 4.0  # velocity variance (components per second, squared) of a start or restart
 _NONE, _BOTH = -1, 2  # the choices of a frame besides 0 (view A alone) and 1 (view B alone)
 
+# Positions, in units of the body's size (whatever unit the file has): a body part moves at most
+# POSITION_SPEED sizes a second (a thrown hand, about 15 m/s); a lost position lies anywhere
+# within a cube POSITION_SPREAD sizes wide.
+POSITION_SPEED = 10.0
+POSITION_SPREAD = 4.0
+
+
+@dataclass(frozen=True)
+class _Space:
+    """What the views measure, and the constants that depend on it: unit quaternions (sign-free,
+    3 degrees of freedom in the tangent space) or positions in some unit (3 components, the
+    fourth zero). Speeds per second; the log density of a lost measurement; the noise floor and
+    the noise of a joint too short to estimate."""
+
+    euclid: bool
+    max_speed: float
+    dead_step: float
+    start_speed2: float
+    log_random: float
+    r_floor: float
+    default_r: float
+
+
+ROTATIONS = _Space(False, _MAX_SPEED, DEAD_STEP, _START_SPEED2, _LOG_RANDOM, R_FLOOR, DEFAULT_R)
+
+
+def _positions(size: float) -> _Space:
+    """Positions of a body ``size`` units tall: the rotations' dimensionless constants in that unit."""
+    return _Space(True, POSITION_SPEED * size, DEAD_STEP * size, size**2, -3 * math.log(POSITION_SPREAD * size),
+                  R_FLOOR * size, DEFAULT_R * size)
+
 
 @njit(cache=True)
 def _ln3(d2, s):
@@ -92,38 +128,40 @@ def _ln3(d2, s):
 
 
 @njit(cache=True)
-def _begin(z, ok, i, j, r2, log_out, xq, xv, p, start_v):
+def _begin(z, ok, i, j, r2, log_out, xq, xv, p, start_v, euclid):
     """Column j's (of joint i) first frame, at rest: the inverse-variance mean of the views where
     they agree (their difference likelier as noise than as an outlier), else the one usable (view
-    A where both are and disagree); the identity, vague, where none is."""
+    A where both are and disagree); the identity (the origin), vague, where none is."""
     a, b = z[0, i], z[1, i]
-    flip = -1.0 if _dot(a, b) < 0 else 1.0
+    flip = -1.0 if _dot(a, b) < 0 and not euclid else 1.0
     agree = False
     if ok[0, i] and ok[1, i]:
         na = max(math.sqrt(_dot(a, a)), _EPS)
         d = np.empty(4)
         for c in range(4):
             d[c] = a[c] - flip * b[c]
-        radial = _dot(d, a) / na
+        radial = 0.0 if euclid else _dot(d, a) / na
         agree = _ln3(_dot(d, d) - radial * radial, r2[0, j] + r2[1, j]) > max(log_out[0, j], log_out[1, j])
     wa = 1.0 / r2[0, j] if ok[0, i] else 0.0
     wb = 1.0 / r2[1, j] if ok[1, i] and (agree or not ok[0, i]) else 0.0
     total = wa + wb
     for c in range(4):
-        xq[j, c] = (wa * a[c] + wb * flip * b[c]) / total if total > 0 else (1.0 if c == 0 else 0.0)
+        xq[j, c] = (wa * a[c] + wb * flip * b[c]) / total if total > 0 else (1.0 if c == 0 and not euclid else 0.0)
         xv[j, c] = 0.0
-    norm = max(math.sqrt(_dot(xq[j], xq[j])), _EPS)
-    for c in range(4):
-        xq[j, c] /= norm
+    if not euclid:
+        norm = max(math.sqrt(_dot(xq[j], xq[j])), _EPS)
+        for c in range(4):
+            xq[j, c] /= norm
     p[j, 0], p[j, 1], p[j, 2] = (1.0 / total if total > 0 else 1.0), 0.0, start_v
 
 
 @njit(cache=True, fastmath=True)
-def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead, max_step2, start_v, begin, xq, xv,
-            p, store, prior_q, prior_v, prior_p, post_q, post_v, post_p, cut, loglik, single, events):
+def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead, euclid, max_step2, start_v, begin,
+            xq, xv, p, store, prior_q, prior_v, prior_p, post_q, post_v, post_p, cut, loglik, single, events):
     """The robust forward filter (frame units: dt = 1) over views (2, T, J, 4) and their usable
     cells ok (2, T, J); column n filters joint src[n] (several columns may filter one joint, with
-    other parameters). Per column: the process noise of one frame ``noise`` (N, 3) = q [1/3, 1/2,
+    other parameters). ``euclid``: the views are positions (three components and a zero; no sign,
+    no radial direction), else unit quaternions. Per column: the process noise of one frame ``noise`` (N, 3) = q [1/3, 1/2,
     1], the views' noise variances r2 (2, N) and outlier log densities log_out (2, N). The state
     xq, xv (N, 4) and covariance p (N, 3) = [p00, p01, p11] start from the prior given, or from
     _begin (``begin``). ``last_resort``: a manoeuvre only where both views would be lost.
@@ -149,7 +187,7 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
             i = src[j]
             if t == 0:
                 if begin:
-                    _begin(views[:, 0], ok[:, 0], i, j, r2, log_out, xq, xv, p, start_v)
+                    _begin(views[:, 0], ok[:, 0], i, j, r2, log_out, xq, xv, p, start_v, euclid)
             else:  # constant velocity, white-noise acceleration
                 for c in range(4):
                     xq[j, c] += xv[j, c]
@@ -160,17 +198,18 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
             if store:
                 prior_q[t, j], prior_v[t, j], prior_p[t, j] = xq[j], xv[j], p[j]
             # Each view's innovation, flipped into the prediction's hemisphere, and its squared
-            # norm in the tangent space of the prediction (a unit view has no radial noise).
+            # norm in the tangent space of the prediction (a unit view has no radial noise);
+            # a position's innovation as it is.
             x0, x1, x2, x3 = xq[j, 0], xq[j, 1], xq[j, 2], xq[j, 3]
             norm = max(math.sqrt(x0 * x0 + x1 * x1 + x2 * x2 + x3 * x3), _EPS)
             ok_a, ok_b = ok[0, t, i], ok[1, t, i]
             for v in range(2):
                 z0, z1, z2, z3 = views[v, t, i, 0], views[v, t, i, 1], views[v, t, i, 2], views[v, t, i, 3]
-                sign = -1.0 if z0 * x0 + z1 * x1 + z2 * x2 + z3 * x3 < 0 else 1.0
+                sign = -1.0 if z0 * x0 + z1 * x1 + z2 * x2 + z3 * x3 < 0 and not euclid else 1.0
                 n0, n1, n2, n3 = sign * z0 - x0, sign * z1 - x1, sign * z2 - x2, sign * z3 - x3
                 nu[v, 0], nu[v, 1], nu[v, 2], nu[v, 3] = n0, n1, n2, n3
                 dist4[v] = n0 * n0 + n1 * n1 + n2 * n2 + n3 * n3
-                radial[v] = (n0 * x0 + n1 * x1 + n2 * x2 + n3 * x3) / norm
+                radial[v] = 0.0 if euclid else (n0 * x0 + n1 * x1 + n2 * x2 + n3 * x3) / norm
                 d2[v] = dist4[v] - radial[v] * radial[v]
             # The likeliest hypothesis: no view, one view (the other an outlier) or both.
             prior = p[j, 0]
@@ -193,7 +232,7 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
             if ok_a and ok_b:
                 for c in range(4):
                     m[c] = (wa[j] * nu[0, c] + wb[j] * nu[1, c]) * rm[j]
-                radial_m = (m[0] * x0 + m[1] * x1 + m[2] * x2 + m[3] * x3) / norm
+                radial_m = 0.0 if euclid else (m[0] * x0 + m[1] * x1 + m[2] * x2 + m[3] * x3) / norm
                 dm = m[0] * m[0] + m[1] * m[1] + m[2] * m[2] + m[3] * m[3] - radial_m * radial_m
                 pair_radial = radial[0] - radial[1]
                 cross = nu[0, 0] * nu[1, 0] + nu[0, 1] * nu[1, 1] + nu[0, 2] * nu[1, 2] + nu[0, 3] * nu[1, 3]
@@ -226,8 +265,9 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
                         ahead_flipped += (w + views[v, t, i, c]) ** 2
                         back += (w - xq[j, c]) ** 2
                         back_flipped += (w + xq[j, c]) ** 2
-                    ahead = min(ahead, ahead_flipped)
-                    if ahead <= max_step2 and ahead < min(back, back_flipped):
+                    if not euclid:
+                        ahead, back = min(ahead, ahead_flipped), min(back, back_flipped)
+                    if ahead <= max_step2 and ahead < back:
                         score = log_jump + _ln3(d2[v], d2[v] / 3)
                         if score > best:
                             best, choice, jump, s_best = score, v, True, d2[v] / 3
@@ -246,7 +286,7 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
                             for c in range(4):
                                 step += (views[v, t, i, c] - views[v, t - 1, i, c]) ** 2
                                 flipped += (views[v, t, i, c] + views[v, t - 1, i, c]) ** 2
-                            if min(step, flipped) <= max_step2:
+                            if (step if euclid else min(step, flipped)) <= max_step2:
                                 nearest, closest = v, dist4[v]
                     if nearest >= 0:
                         for c in range(4):
@@ -341,8 +381,8 @@ class NoiseReport:
         return "\n".join(lines)
 
 
-def _checked(view_a, view_b, valid_a, valid_b, fps):
-    """The inputs as float views (T, J, 4) and boolean flags (per frame or per frame and joint),
+def _checked(view_a, view_b, valid_a, valid_b, fps, width=4):
+    """The inputs as float views (T, J, width) and boolean flags (per frame or per frame and joint),
     with a message naming the problem otherwise."""
     try:
         fps = float(fps)
@@ -356,8 +396,8 @@ def _checked(view_a, view_b, valid_a, valid_b, fps):
             view = np.asarray(view, dtype=float)
         except (TypeError, ValueError):
             raise ValueError(f"{name} must be an array of numbers (frames, joints, 4)") from None
-        if view.ndim != 3 or view.shape[2] != 4 or view.shape[0] < 1 or view.shape[1] < 1:
-            raise ValueError(f"{name} must have shape (frames, joints, 4) with at least one frame and joint, "
+        if view.ndim != 3 or view.shape[2] != width or view.shape[0] < 1 or view.shape[1] < 1:
+            raise ValueError(f"{name} must have shape (frames, joints, {width}) with at least one frame and joint, "
                              f"got {view.shape}")
         out.append(view)
     a, b = out
@@ -379,7 +419,7 @@ def _checked(view_a, view_b, valid_a, valid_b, fps):
             t, j = np.argwhere(bad)[0]
             raise ValueError(f"{name} holds NaN or infinite values in {int(bad.sum())} valid cells (first: frame {t}, "
                              f"joint {j}); mark them invalid or remove them")
-        zero = cells & (np.abs(view).sum(axis=-1) == 0)
+        zero = cells & (np.abs(view).sum(axis=-1) == 0) & (width == 4)
         if zero.any():
             t, j = np.argwhere(zero)[0]
             raise ValueError(f"{name} holds zero quaternions in {int(zero.sum())} valid cells (first: frame {t}, "
@@ -387,28 +427,39 @@ def _checked(view_a, view_b, valid_a, valid_b, fps):
     return np.where(np.isfinite(a), a, 0.0), np.where(np.isfinite(b), b, 0.0), flags[0], flags[1], fps
 
 
-def _continuity(views, ok, max_step2):
+def _flips(x, y, space):
+    """-1 where y (..., 4) lies in the other hemisphere from x (quaternions), else 1 (..., 1)."""
+    if space.euclid:
+        return np.ones(x.shape[:-1] + (1,))
+    return np.where(np.sum(x * y, -1, keepdims=True) < 0, -1.0, 1.0)
+
+
+def _continuity(views, ok, max_step2, space):
     """Per view and joint (2, J): the fraction of its consecutive usable frame pairs that move
     less than the speed limit (up to sign); 1 where it has none."""
     now, before = views[:, 1:], views[:, :-1]
     both = ok[:, 1:] & ok[:, :-1]
-    step2 = np.sum(now * now, -1) + np.sum(before * before, -1) - 2 * np.abs(np.sum(now * before, -1))
+    cross = np.sum(now * before, -1)
+    step2 = np.sum(now * now, -1) + np.sum(before * before, -1) - 2 * (cross if space.euclid else np.abs(cross))
     pairs = both.sum(axis=1)
     return np.where(pairs > 0, ((step2 <= max_step2) & both).sum(axis=1) / np.maximum(pairs, 1), 1.0)
 
 
 def _tangent2(x, unit):
-    """Squared norm of x (..., 4) less its component along the unit direction (..., 4)."""
+    """Squared norm of x (..., 4) less its component along the unit direction (..., 4); all of
+    it without a direction (positions)."""
+    if unit is None:
+        return np.sum(x * x, -1)
     radial = np.sum(x * unit, -1)
     return np.sum(x * x, -1) - radial * radial
 
 
-def _two_view_noise(views, ok):
+def _two_view_noise(views, ok, space):
     """Per joint from the frames both views hold: the bias difference d (J, 4, in view A's sign),
     r (J,: NaN with fewer than MIN_FRAMES such frames) and the outlier rate (J,)."""
     a, b = views
     both = ok[0] & ok[1]
-    flip = np.where(np.sum(a * b, -1, keepdims=True) < 0, -1.0, 1.0)
+    flip = _flips(a, b, space)
     enough = both.sum(axis=0) >= MIN_FRAMES
     d, r, outlier = np.zeros(a.shape[1:]), np.full(a.shape[1], np.nan), np.full(a.shape[1], ONE_VIEW_OUTLIER_P)
     if enough.any():
@@ -416,30 +467,30 @@ def _two_view_noise(views, ok):
         diff = np.where(both[..., None], a - flip * b, np.nan)
         d[enough] = np.nanmedian(diff, axis=0)
         mean = a + flip * b
-        unit = mean / np.maximum(np.linalg.norm(mean, axis=-1, keepdims=True), _EPS)
+        unit = None if space.euclid else mean / np.maximum(np.linalg.norm(mean, axis=-1, keepdims=True), _EPS)
         spread2 = np.where(both, _tangent2(diff - d[enough], unit), np.nan)  # 2 r^2 chi2(3) for inliers
-        r[enough] = np.sqrt(np.maximum(np.nanmedian(spread2, axis=0) / (2 * _CHI2_3_MEDIAN), R_FLOOR**2))
+        r[enough] = np.sqrt(np.maximum(np.nanmedian(spread2, axis=0) / (2 * _CHI2_3_MEDIAN), space.r_floor**2))
         beyond = (spread2 > 2 * 16 * r[enough] ** 2).sum(axis=0) / both.sum(axis=0)
         # An outlier of either view leaves one far pair: half of them are each view's.
         outlier[enough] = np.clip(beyond / 2, MIN_OUTLIER_P, 0.5)
     return d, r, outlier
 
 
-def _one_view_scale(views, ok, use):
+def _one_view_scale(views, ok, use, space):
     """Per joint a first guess of r from the view ``use`` (J,) alone: the robust scale of its
     second differences (white noise; the motion's own acceleration makes it larger)."""
     z = views[use, :, np.arange(views.shape[2])].transpose(1, 0, 2)  # (T, J, 4)
     good = ok[use, :, np.arange(views.shape[2])].T
-    flip = np.where(np.sum(z[1:] * z[:-1], -1, keepdims=True) < 0, -1.0, 1.0)
     z = z.copy()
-    z[1:] *= np.cumprod(flip, axis=0)  # sign-continuous, so that differences see no flips
+    z[1:] *= np.cumprod(_flips(z[1:], z[:-1], space), axis=0)  # sign-continuous: differences see no flips
     second = z[2:] - 2 * z[1:-1] + z[:-2]
-    unit = z[1:-1] / np.maximum(np.linalg.norm(z[1:-1], axis=-1, keepdims=True), _EPS)
+    unit = None if space.euclid else z[1:-1] / np.maximum(np.linalg.norm(z[1:-1], axis=-1, keepdims=True), _EPS)
     spread2 = np.where(good[2:] & good[1:-1] & good[:-2], _tangent2(second, unit), np.nan)  # 6 r^2 chi2(3)
     enough = np.isfinite(spread2).sum(axis=0) >= MIN_FRAMES
     r = np.full(len(use), np.nan)
     if enough.any():
-        r[enough] = np.sqrt(np.maximum(np.nanmedian(spread2[:, enough], axis=0) / (6 * _CHI2_3_MEDIAN), R_FLOOR**2))
+        r[enough] = np.sqrt(np.maximum(np.nanmedian(spread2[:, enough], axis=0) / (6 * _CHI2_3_MEDIAN),
+                                       space.r_floor**2))
     return r
 
 
@@ -458,7 +509,8 @@ class _Columns:
         return np.ascontiguousarray(self.q[:, None] * np.array([1 / 3, 1 / 2, 1.0]))
 
 
-def _run(views, ok, cols: _Columns, fps: float, store: bool, prior=None, last_resort=False, lookahead=True):
+def _run(views, ok, cols: _Columns, fps: float, space: _Space, store: bool, prior=None, last_resort=False,
+         lookahead=True):
     """One forward pass: the final state (xq, xv, p), loglik, single, events and, with ``store``,
     every frame's (prior q, v, p, posterior q, v, p) and the restarts. ``lookahead``: see _filter
     (off for a causal estimate)."""
@@ -471,8 +523,8 @@ def _run(views, ok, cols: _Columns, fps: float, store: bool, prior=None, last_re
     cut = np.zeros(shape, np.bool_)
     loglik, single, events = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 4), np.int64)
     _filter(views, ok, cols.src, cols.noise, cols.r2, cols.log_out, math.log(MANOEUVRE_P), last_resort, lookahead,
-            (_MAX_SPEED / fps) ** 2, _START_SPEED2 / fps**2, prior is None, xq, xv, p, store, *kept, cut, loglik,
-            single, events)
+            space.euclid, (space.max_speed / fps) ** 2, space.start_speed2 / fps**2, prior is None, xq, xv, p, store,
+            *kept, cut, loglik, single, events)
     return (xq, xv, p), loglik, single, events, (kept, cut)
 
 
@@ -483,7 +535,7 @@ def _grid(fps: float) -> np.ndarray:
     return (2 * math.pi * LOWEST_HZ * 2.0 ** np.arange(count) / fps) ** 4
 
 
-def _scan(views, ok, fps, r, two, log_out, ratio):
+def _scan(views, ok, fps, space, r, two, log_out, ratio):
     """The log-likelihood (J, K) of each joint's candidates q = ratio (J, K) times its fused
     measurement variance; for one-view joints (not ``two``) maximised over the noise scale, which
     multiplies q and r^2 alike and so leaves the gains as they were (the scale, (J, K); 1 for
@@ -492,7 +544,7 @@ def _scan(views, ok, fps, r, two, log_out, ratio):
     fused = np.where(two, r**2 / 2, r**2)
     cols = _Columns(np.repeat(np.arange(joints), k), (fused[:, None] * ratio).reshape(-1),
                     np.repeat(np.stack([r, r]) ** 2, k, axis=1), np.repeat(log_out, k, axis=1))
-    _, loglik, single, _, _ = _run(views, ok, cols, fps, store=False)
+    _, loglik, single, _, _ = _run(views, ok, cols, fps, space, store=False)
     big, count = single.T
     with np.errstate(all="ignore"):  # each single-view term -0.5 d2 / s - 1.5 log s, with s times the scale
         scale = np.where(count > 0, big / np.maximum(3 * count, 1), 1.0)
@@ -501,7 +553,7 @@ def _scan(views, ok, fps, r, two, log_out, ratio):
     return np.where(one, concentrated, loglik).reshape(joints, k), np.where(one, scale, 1.0).reshape(joints, k)
 
 
-def _fit(views, ok, fps, r, two, log_out):
+def _fit(views, ok, fps, space, r, two, log_out):
     """ML q per joint (frame units, J,) and r (J,): the octave grid, then the half-octaves beside
     each joint's best and a parabola through the three (in log q). Joints with ``two`` views keep
     their r; the others get the scale that maximises their likelihood, and a second round gates
@@ -510,25 +562,25 @@ def _fit(views, ok, fps, r, two, log_out):
     rows = np.arange(joints)
     coarse = np.broadcast_to(_grid(fps), (joints, len(_grid(fps))))
     for _ in range(1 if two.all() else 2):
-        loglik, scale = _scan(views, ok, fps, r, two, log_out, coarse)
+        loglik, scale = _scan(views, ok, fps, space, r, two, log_out, coarse)
         best = np.argmax(loglik, axis=1)
         centre = coarse[rows, best]
-        side_loglik, side_scale = _scan(views, ok, fps, r, two, log_out, centre[:, None] * np.array([0.25, 4.0]))
+        side_loglik, side_scale = _scan(views, ok, fps, space, r, two, log_out, centre[:, None] * np.array([0.25, 4.0]))
         y0, y1, y2 = side_loglik[:, 0], loglik[rows, best], side_loglik[:, 1]
         curve = y0 - 2 * y1 + y2
         with np.errstate(all="ignore"):
             shift = np.clip(np.where(curve < 0, 0.5 * (y0 - y2) / curve, np.sign(y2 - y0)), -1.0, 1.0)
         ratio = centre * 4.0**shift
         nearest = np.where(shift < -0.5, side_scale[:, 0], np.where(shift > 0.5, side_scale[:, 1], scale[rows, best]))
-        r = np.where(two, r, np.maximum(r * np.sqrt(nearest), R_FLOOR))
+        r = np.where(two, r, np.maximum(r * np.sqrt(nearest), space.r_floor))
     return ratio * np.where(two, r**2 / 2, r**2), r
 
 
-def _prior_from_backward(views, ok, cols, fps):
+def _prior_from_backward(views, ok, cols, fps, space):
     """The prior of the first frame that the filter run backwards in time from the last frame
     predicts, so that the forward filter's gates are settled from its first frame on."""
     (xq, xv, p), *_ = _run(np.ascontiguousarray(views[:, :0:-1]), np.ascontiguousarray(ok[:, :0:-1]), cols, fps,
-                           store=False, last_resort=True)
+                           space, store=False, last_resort=True)
     noise = cols.noise  # one more step, to frame 0; in forward time velocities and p01 change sign
     p = np.stack([p[:, 0] + 2 * p[:, 1] + p[:, 2] + noise[:, 0], -(p[:, 1] + p[:, 2] + noise[:, 1]),
                   p[:, 2] + noise[:, 2]], axis=1)
@@ -541,6 +593,7 @@ class _Fitted:
     (J, 4), r, q (frame units), the views' outlier log densities (2, J) and whether the joint
     has two views."""
 
+    space: _Space
     dead: np.ndarray
     bias: np.ndarray
     r: np.ndarray
@@ -551,26 +604,56 @@ class _Fitted:
     def apply(self, views, ok):
         """The views with the dead dropped and the bias difference split between them."""
         ok = ok & ~self.dead[:, None, :]
-        flip = np.where(np.sum(views[0] * views[1], -1, keepdims=True) < 0, -1.0, 1.0)
+        flip = _flips(views[0], views[1], self.space)
         return np.ascontiguousarray(np.stack([views[0] - self.bias / 2, views[1] + flip * self.bias / 2])), ok
 
 
-def _estimate(views, ok, fps) -> _Fitted:
+def _estimate(views, ok, fps, space) -> _Fitted:
     """Every parameter of every joint, from the views (2, T, J, 4) and their usable cells."""
-    continuity = _continuity(views, ok, max(_MAX_SPEED / fps, DEAD_STEP) ** 2)
+    continuity = _continuity(views, ok, max(space.max_speed / fps, space.dead_step) ** 2, space)
     dead = (continuity < DEAD_CONTINUITY) & (continuity[::-1] >= DEAD_CONTINUITY)  # not where both are
     ok = ok & ~dead[:, None, :]
-    bias, r, outlier = _two_view_noise(views, ok)
-    fitted = _Fitted(dead, bias, r, np.zeros_like(r), np.log(np.stack([outlier, outlier])) + _LOG_RANDOM, np.isfinite(r))
+    bias, r, outlier = _two_view_noise(views, ok, space)
+    fitted = _Fitted(space, dead, bias, r, np.zeros_like(r), np.log(np.stack([outlier, outlier])) + space.log_random,
+                     np.isfinite(r))
     views, ok = fitted.apply(views, ok)
     one = ~fitted.two & ok.any(axis=1).any(axis=0)
     if one.any():
         use = np.where(ok[0].sum(axis=0) >= ok[1].sum(axis=0), 0, 1)
-        r = np.where(one, _one_view_scale(views, ok, use), r)
+        r = np.where(one, _one_view_scale(views, ok, use, space), r)
     known = np.isfinite(r)
-    r = np.where(known, r, np.median(r[known]) if known.any() else DEFAULT_R)
-    fitted.q, fitted.r = _fit(views, ok, fps, r, ~one, fitted.log_out)  # a joint no view holds: as if two
+    r = np.where(known, r, np.median(r[known]) if known.any() else space.default_r)
+    fitted.q, fitted.r = _fit(views, ok, fps, space, r, ~one, fitted.log_out)  # a joint no view holds: as if two
     return fitted
+
+
+def _smooth(views, ok, fps, online, space):
+    """The estimate (T, J, 4) of the views (2, T, J, 4) and its NoiseReport; see self_tuning_smooth."""
+    frames, joints = ok.shape[1:]
+    span = max(2, round(ONLINE_FIT_SECONDS * fps)) if online else frames
+    fitted = _estimate(np.ascontiguousarray(views[:, :span]), np.ascontiguousarray(ok[:, :span]), fps, space)
+    views, ok = fitted.apply(views, ok)
+    q = Q_SCALE * fitted.q
+    cols = _Columns(np.arange(joints), q, np.stack([fitted.r, fitted.r]) ** 2, fitted.log_out)
+    prior = None if online or frames < 2 else _prior_from_backward(views, ok, cols, fps, space)
+    _, _, _, events, ((pq, pv, pp, sq, sv, sp), cut) = _run(views, ok, cols, fps, space, True, prior, last_resort=True,
+                                                            lookahead=not online)
+    if not online:
+        smoothed = np.empty_like(sq)
+        _rts(pq, pv, pp, sq, sv, sp, cut, smoothed)
+        sq = smoothed
+    if space.euclid:
+        out = sq
+    else:
+        out = np.empty_like(sq)
+        _signed_frames(sq, views, ok, out)
+    usable = ok.sum(axis=1)
+    used = np.where(usable.all(axis=0), "both", np.where(usable[0] > 0, "a", np.where(usable[1] > 0, "b", "none")))
+    fused = np.where(fitted.two, fitted.r**2 / 2, fitted.r**2)
+    report = NoiseReport(fps, tuple(str(u) for u in used), fitted.r, q * fps**3,
+                         (q / fused) ** 0.25 * fps / (2 * math.pi), events[:, :2].T / np.maximum(usable, 1),
+                         events[:, 2] / frames, events[:, 3] / frames)
+    return out, report
 
 
 def self_tuning_smooth(view_a, view_b, valid_a, valid_b, fps: float, online: bool = False):
@@ -581,25 +664,24 @@ def self_tuning_smooth(view_a, view_b, valid_a, valid_b, fps: float, online: boo
     parameters estimated on the first ONLINE_FIT_SECONDS. Raises ValueError on bad input."""
     a, b, valid_a, valid_b, fps = _checked(view_a, view_b, valid_a, valid_b, fps)
     views, ok = _prepare(a, b, valid_a, valid_b, None)
-    frames, joints = ok.shape[1:]
-    span = max(2, round(ONLINE_FIT_SECONDS * fps)) if online else frames
-    fitted = _estimate(np.ascontiguousarray(views[:, :span]), np.ascontiguousarray(ok[:, :span]), fps)
-    views, ok = fitted.apply(views, ok)
-    q = Q_SCALE * fitted.q
-    cols = _Columns(np.arange(joints), q, np.stack([fitted.r, fitted.r]) ** 2, fitted.log_out)
-    prior = None if online or frames < 2 else _prior_from_backward(views, ok, cols, fps)
-    _, _, _, events, ((pq, pv, pp, sq, sv, sp), cut) = _run(views, ok, cols, fps, True, prior, last_resort=True,
-                                                            lookahead=not online)
-    if not online:
-        smoothed = np.empty_like(sq)
-        _rts(pq, pv, pp, sq, sv, sp, cut, smoothed)
-        sq = smoothed
-    out = np.empty_like(sq)
-    _signed_frames(sq, views, ok, out)
-    usable = ok.sum(axis=1)
-    used = np.where(usable.all(axis=0), "both", np.where(usable[0] > 0, "a", np.where(usable[1] > 0, "b", "none")))
-    fused = np.where(fitted.two, fitted.r**2 / 2, fitted.r**2)
-    report = NoiseReport(fps, tuple(str(u) for u in used), fitted.r, q * fps**3,
-                         (q / fused) ** 0.25 * fps / (2 * math.pi), events[:, :2].T / np.maximum(usable, 1),
-                         events[:, 2] / frames, events[:, 3] / frames)
-    return out, report
+    return _smooth(views, ok, fps, online, ROTATIONS)
+
+
+def self_tuning_positions(view_a, view_b, valid_a, valid_b, fps: float, size: float, online: bool = False):
+    """The self-tuning estimate (T, J, 3) of two views (T, J, 3) of positions (a root's
+    trajectory, joint translations) in any unit, and its NoiseReport (r in that unit). The same
+    filter as self_tuning_smooth's, of three components with no sign: the noise from the views'
+    disagreement, q by maximum likelihood, lost positions gated out; ``size``, a body's size in
+    the positions' unit, scales what needs a length (POSITION_SPEED, POSITION_SPREAD, the
+    floors), so that a file in centimetres and one in metres are smoothed alike."""
+    a, b, valid_a, valid_b, fps = _checked(view_a, view_b, valid_a, valid_b, fps, width=3)
+    try:
+        size = float(size)
+    except (TypeError, ValueError):
+        raise ValueError(f"size must be a number, got {size!r}") from None
+    if not (math.isfinite(size) and size > 0):
+        raise ValueError(f"size must be positive and finite, got {size}")
+    pad = np.zeros(a.shape[:2] + (1,))
+    views, ok = _prepare(np.concatenate([a, pad], -1), np.concatenate([b, pad], -1), valid_a, valid_b, None)
+    estimate, report = _smooth(views, ok, fps, online, _positions(size))
+    return estimate[..., :3], report
