@@ -25,6 +25,15 @@ def test_a_file_against_itself_scores_zero_and_noise_scores_more(files):
     assert same["l1"] < 1e-9 and same["mpjpe_mm"] < 1e-6 and same["accel_error"] < 1e-6
     noisy_score = score(read_bvh(files / "est.bvh"), truth)
     assert noisy_score["l1"] > 0.01 and noisy_score["geodesic_deg"] > 0.1 and noisy_score["mpjpe_mm"] > 0
+    assert same["root_mm"] == 0 and same["root_accel_error"] == 0 and noisy_score["root_mm"] > 0
+
+
+def test_the_roots_trajectory_is_scored_in_the_world_apart_from_the_root_relative_errors(files):
+    truth = read_bvh(files / "truth.bvh")
+    shifted = truth.with_frames(truth.rotations, truth.root_positions + [0.0, 0.0, 2.0], truth.fps)
+    result = score(shifted, truth, unit_mm=10.0)
+    assert result["root_mm"] == pytest.approx(20.0) and result["root_accel_error"] == pytest.approx(0.0, abs=1e-9)
+    assert result["mpjpe_mm"] < 1e-6  # a shift of the whole body moves no joint relative to the root
 
 
 def test_joints_restrict_the_score(files):
@@ -39,7 +48,8 @@ def test_cli_prints_text_and_json(files, capsys):
     assert "L1 (Eq. 1)" in text and "MPJPE" in text and "acceleration error" in text
     main(["score", str(files / "est.bvh"), str(files / "truth.bvh"), "--json", "--unit-mm", "1000"])
     result = json.loads(capsys.readouterr().out)
-    assert set(result) >= {"l1", "geodesic_deg", "mpjpe_mm", "accel_error"} and result["unit_mm"] == 1000
+    assert set(result) >= {"l1", "geodesic_deg", "mpjpe_mm", "accel_error", "root_mm"} and result["unit_mm"] == 1000
+    assert "root position" in text
 
 
 def test_mismatches_are_one_line_errors_exit_2(files, capsys):
