@@ -34,15 +34,15 @@ repro: setup data-check
 	dvc repro
 
 # Train and evaluate the smoother on your own folder of BVH files, nothing else needed:
-#   make own-data BVH=/path/to/folder [TEST=/path/to/held-out/folder] [PROFILE=smoke|sweep|cpu|paper]
+#   make own-data BVH=/path/to/folder [TEST=/path/to/held-out/folder] [PROFILE=smoke|sweep|cpu|paper] [FPS=60]
 # (params.yaml is recomposed with setup=own_data; the predictor stages write a note that they were skipped)
 PROFILE ?= cpu
 own-data: setup
-	@test -n "$(BVH)" || { echo "usage: make own-data BVH=/path/to/folder [TEST=/path/to/folder] [PROFILE=cpu]" >&2; exit 2; }
+	@test -n "$(BVH)" || { echo "usage: make own-data BVH=/path/to/folder [TEST=/path/to/folder] [PROFILE=cpu] [FPS=25]" >&2; exit 2; }
 	@test -d "$(BVH)" || { echo "$(BVH): no such folder" >&2; exit 2; }
 	@test -z "$(TEST)" -o -d "$(TEST)" || { echo "$(TEST): no such folder" >&2; exit 2; }
 	python -m motionrnn.pipeline.config setup=own_data trainer=$(PROFILE) dataset.root="$$(cd "$(BVH)" && pwd -P)" \
-		$(if $(TEST),+dataset.test_root="$$(cd "$(TEST)" && pwd -P)")
+		$(if $(TEST),+dataset.test_root="$$(cd "$(TEST)" && pwd -P)") $(if $(FPS),resample.fps=$(FPS))
 	dvc repro evaluate_smoother evaluate_predictor evaluate_rates report_index
 
 # One test worker per core (pytest-xdist); `python -m pytest tests/test_x.py` runs one file alone.
@@ -64,6 +64,8 @@ bench: setup data-check
 	python benchmarks/threads.py --output reports/benchmarks/threads.json   # on an otherwise idle machine
 	python benchmarks/user_workflow.py --output reports/benchmarks/user_workflow.md      # needs make repro's models
 	python benchmarks/user_workflow.py --noise webcam --output reports/benchmarks/user_workflow_webcam.md
+	python benchmarks/unseen_conditions.py --output reports/benchmarks/unseen_conditions.md
+	python benchmarks/root_positions.py --output reports/benchmarks/root_positions.md
 
 clean:
 	rm -rf $(VENV) .pytest_cache

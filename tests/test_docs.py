@@ -214,6 +214,8 @@ def check_make(words: list[str], errors: list[str]) -> None:
     for word in words[1:]:
         if word.startswith("PROFILE="):
             check_override("trainer=" + word.split("=", 1)[1], errors)
+        if word.startswith("FPS="):
+            check_override("resample.fps=" + word.split("=", 1)[1], errors)
 
 
 def _subparsers(parser):

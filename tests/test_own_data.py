@@ -1,5 +1,5 @@
 """A user's own BVH folders and nothing else (no data/raw at all): the documented command
-`make own-data BVH=... TEST=...` trains and evaluates the smoother (smoke profile) in a temporary
+`make own-data BVH=... TEST=... FPS=...` trains and evaluates the smoother (smoke profile) in a temporary
 copy of the repository, `motionrnn smooth` uses the trained checkpoint, and a new file in the
 folder makes `dvc status` report `ingest` changed."""
 
@@ -57,7 +57,7 @@ def test_own_bvh_folder_trains_evaluates_and_smooths_with_the_documented_command
 
     run("git", "init", "-q")
     # `-o setup`: the test's interpreter is the environment; make must not build a .venv
-    run("make", "-o", "setup", "own-data", f"BVH={takes}", f"TEST={held_out}", "PROFILE=smoke")
+    run("make", "-o", "setup", "own-data", f"BVH={takes}", f"TEST={held_out}", "PROFILE=smoke", "FPS=30")
 
     summary = json.loads((repo / "reports/data/summary.json").read_text())
     assert list(summary) == ["bvh_dir"] and summary["bvh_dir"]["motions"] == 7
@@ -73,8 +73,10 @@ def test_own_bvh_folder_trains_evaluates_and_smooths_with_the_documented_command
     clean = read_bvh(held_out / "final_a.bvh")
     for seed in (1, 2):
         write_bvh(synthetic_recording(clean, seed), tmp_path / f"view{seed}.bvh")
-    run(sys.executable, "-m", "motionrnn.cli", "smooth", str(tmp_path / "view1.bvh"), str(tmp_path / "view2.bvh"),
-        "-o", str(tmp_path / "smoothed.bvh"), "--checkpoint", "models/smoother/best.ckpt")
+    printed = run(sys.executable, "-m", "motionrnn.cli", "smooth", str(tmp_path / "view1.bvh"),
+                  str(tmp_path / "view2.bvh"), "-o", str(tmp_path / "smoothed.bvh"), "--checkpoint",
+                  "models/smoother/best.ckpt")
+    assert "at its 30 fps" in printed  # FPS=30: trained at the takes' own rate, no resampling round trip
     smoothed = read_bvh(tmp_path / "smoothed.bvh")
     assert smoothed.skeleton.same_topology(clean.skeleton) and smoothed.num_frames == clean.num_frames
 
