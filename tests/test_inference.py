@@ -161,6 +161,21 @@ def test_positions_that_move_are_smoothed_and_those_that_stay_put_are_kept(tmp_p
     assert result.positions.names == ["arm"]
 
 
+def test_a_recording_that_stays_in_place_leaves_the_trajectory_to_the_other():
+    """An in-place recording (its root fixed) beside one with root motion: the trajectory is the
+    moving view's, smoothed, not the mean of a moving and a still root."""
+    truth = recording()
+    moving = noisy(truth, 1)
+    in_place = noisy(truth, 2)
+    in_place = in_place.with_frames(in_place.rotations, np.tile(truth.root_positions[:1], (truth.num_frames, 1)), truth.fps)
+    for a, b in ((moving, in_place), (in_place, moving)):
+        result = smooth_motions_classical(a, b)
+        errors = [np.linalg.norm(root - truth.root_positions, axis=-1).mean()
+                  for root in (result.motion.root_positions, moving.root_positions)]
+        assert errors[0] < 0.7 * errors[1], errors
+        assert result.positions.noise.views == ("b" if a is in_place else "a",)
+
+
 def test_one_recording_is_smoothed_alone(files, tmp_path, capsys):
     truth, a = read_bvh(files["truth"]), read_bvh(files["a"])
     main(["smooth", str(files["a"]), "-o", str(tmp_path / "one.bvh")])

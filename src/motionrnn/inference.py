@@ -37,6 +37,7 @@ log = logging.getLogger(__name__)
 # so that a progress bar can advance on long files.
 CHUNK_FRAMES = 1000
 PROGRESS_FRAMES = 250  # online: frames between progress bar updates (an update costs more than a frame)
+IN_PLACE = 0.01  # a position column whose range is this fraction of the other view's, or less, stays put
 
 
 @dataclass
@@ -192,7 +193,9 @@ def smooth_positions(view_a: Motion, view_b: Motion | None, online: bool = False
     one performance (same skeleton, frames and rate) smoothed by the self-tuning smoother of
     positions (baselines.self_tuning.self_tuning_positions: noise, bias and lost positions from
     these recordings, at their frame rate); a column that stays put in every view (a fixed root,
-    a translation that is its OFFSET) is the views' mean, as it was."""
+    a translation that is its OFFSET) is the views' mean, as it was. A view that stays put
+    where the other moves (an in-place recording, a tracker that froze; moving less than
+    IN_PLACE of the other's range) does not measure that column: the other view alone does."""
     from motionrnn.baselines.self_tuning import self_tuning_positions
 
     views = [view_a] if view_b is None else [view_a, view_b]
@@ -200,14 +203,17 @@ def smooth_positions(view_a: Motion, view_b: Motion | None, online: bool = False
     columns = [np.concatenate([v.root_positions[:, None], v.translations[:, 1:] if translating else
                                np.zeros((v.num_frames, 0, 3))], axis=1) for v in views]
     mean = sum(columns) / len(columns)
-    moving = np.flatnonzero(np.any([np.ptp(c, axis=0).max(axis=-1) > 0 for c in columns], axis=0))
+    spans = np.array([np.ptp(c, axis=0).max(axis=-1) for c in columns])  # (views, columns)
+    moving = np.flatnonzero(spans.max(axis=0) > 0)
+    in_place = spans[:, moving] <= IN_PLACE * spans[:, moving].max(axis=0)
     out, noise = mean.copy(), None
     if moving.size:
         a = columns[0][:, moving]
         b = columns[1][:, moving] if view_b is not None else np.zeros_like(a)
-        valid = np.ones(view_a.num_frames, dtype=bool)
-        out[:, moving], noise = self_tuning_positions(a, b, valid, valid & (view_b is not None), view_a.fps,
-                                                      body_size(view_a), online)
+        frames = view_a.num_frames
+        valid_a = np.broadcast_to(~in_place[0], (frames, moving.size))
+        valid_b = np.broadcast_to(~in_place[-1] & (view_b is not None), (frames, moving.size))
+        out[:, moving], noise = self_tuning_positions(a, b, valid_a, valid_b, view_a.fps, body_size(view_a), online)
     names = ["root"] + list(view_a.skeleton.names[1:])
     translations = None
     if translating:
