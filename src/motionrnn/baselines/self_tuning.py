@@ -381,15 +381,21 @@ class NoiseReport:
         return "\n".join(lines)
 
 
+def _positive(name: str, value) -> float:
+    """``value`` as a positive finite float, with a message naming it otherwise."""
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be positive and finite, got {value}")
+    return value
+
+
 def _checked(view_a, view_b, valid_a, valid_b, fps, width=4):
     """The inputs as float views (T, J, width) and boolean flags (per frame or per frame and joint),
     with a message naming the problem otherwise."""
-    try:
-        fps = float(fps)
-    except (TypeError, ValueError):
-        raise ValueError(f"fps must be a number, got {fps!r}") from None
-    if not (math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be positive and finite, got {fps}")
+    fps = _positive("fps", fps)
     out = []
     for name, view in (("view_a", view_a), ("view_b", view_b)):
         try:
@@ -675,12 +681,7 @@ def self_tuning_positions(view_a, view_b, valid_a, valid_b, fps: float, size: fl
     the positions' unit, scales what needs a length (POSITION_SPEED, POSITION_SPREAD, the
     floors), so that a file in centimetres and one in metres are smoothed alike."""
     a, b, valid_a, valid_b, fps = _checked(view_a, view_b, valid_a, valid_b, fps, width=3)
-    try:
-        size = float(size)
-    except (TypeError, ValueError):
-        raise ValueError(f"size must be a number, got {size!r}") from None
-    if not (math.isfinite(size) and size > 0):
-        raise ValueError(f"size must be positive and finite, got {size}")
+    size = _positive("size", size)
     pad = np.zeros(a.shape[:2] + (1,))
     views, ok = _prepare(np.concatenate([a, pad], -1), np.concatenate([b, pad], -1), valid_a, valid_b, None)
     estimate, report = _smooth(views, ok, fps, online, _positions(size))
