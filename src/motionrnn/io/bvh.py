@@ -308,24 +308,27 @@ def _root_translation(channels: np.ndarray, offset: np.ndarray) -> str:
 
 
 def _euler_channels(q: np.ndarray, order: str) -> np.ndarray:
-    """Angles (T, len(order)) in degrees for the rotations q (T, 4) and a channel order of one,
-    two or three axes, continuous in time: of the two Euler solutions (a, b, c) and
-    (a + 180, 180 - b, c + 180), and their turns by 360, each frame takes the one nearest the
-    previous frame's, so that curves do not jump by 360 or flip. Fewer than three axes take the
-    leading angles of a three-axis order, exact for rotations about those axes (what a file with
-    such joints holds)."""
+    """Angles (T, J, len(order)) in degrees for the rotations q (T, J, 4) of joints that share a
+    channel order of one, two or three axes, continuous in time: of the two Euler solutions
+    (a, b, c) and (a + 180, 180 - b, c + 180), and their turns by 360, each frame takes the one
+    nearest the previous frame's, so that curves do not jump by 360 or flip. Fewer than three
+    axes take the leading angles of a three-axis order, exact for rotations about those axes
+    (what a file with such joints holds)."""
     full = order + "".join(a for a in "XYZ" if a not in order)
     first = to_euler(q, full, degrees=True)
     if len(order) < 3:
-        return first[:, : len(order)]
+        return first[..., : len(order)]
     second = first + [180.0, 0.0, 180.0]
-    second[:, 1] = 180.0 - first[:, 1]
+    second[..., 1] = 180.0 - first[..., 1]
+    options = np.stack([first, second], axis=2)  # (T, J, 2, 3)
     out = np.empty_like(first)
     previous = first[0]
+    joints = np.arange(q.shape[1])
+    # Frame by frame (each choice depends on the last), all joints at once.
     for t in range(len(first)):
-        options = np.stack([first[t], second[t]])
-        options += 360.0 * np.round((previous - options) / 360.0)
-        previous = out[t] = options[np.argmin(np.abs(options - previous).sum(axis=1))]
+        turned = options[t] + 360.0 * np.round((previous[:, None] - options[t]) / 360.0)
+        nearest = np.argmin(np.abs(turned - previous[:, None]).sum(axis=2), axis=1)
+        previous = out[t] = turned[joints, nearest]
     return out
 
 
@@ -386,26 +389,31 @@ def write_bvh(motion: Motion, path: str | Path, default_order: str = "ZYX", prec
         stack.extend((c, depth + 1, False) for c in reversed(children[j]))
 
     translations = motion.translations
+    kinds = [[_CHANNELS[c.lower()] for c in names] for names in channels]
+    orders = ["".join(axis for kind, axis in joint if kind == "rot") for joint in kinds]
+    angles = {}
+    for order in set(orders) - {""}:
+        group = [j for j in range(skel.num_joints) if orders[j] == order]
+        for j, values in zip(group, np.moveaxis(_euler_channels(motion.rotations[:, group], order), 1, 0)):
+            angles[j] = values
     columns = []
     for j in written_order:
-        kinds = [_CHANNELS[c.lower()] for c in channels[j]]
-        order = "".join(axis for kind, axis in kinds if kind == "rot")
-        angles = _euler_channels(motion.rotations[:, j], order) if order else None
         if j == 0:
             position = motion.root_positions - (skel.offsets[0] if root_mode == "offset" else 0.0)
         else:
             position = translations[:, j] if translations is not None else np.broadcast_to(
                 skel.offsets[j], (motion.num_frames, 3))
         rot = 0
-        for kind, axis in kinds:
+        for kind, axis in kinds[j]:
             if kind == "pos":
                 columns.append(position[:, axis])
             else:
-                columns.append(angles[:, rot])
+                columns.append(angles[j][:, rot])
                 rot += 1
     frames = np.stack(columns, axis=1) if columns else np.zeros((motion.num_frames, 0))
     out += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {_frame_time(motion)}"]
-    body = "\n".join(" ".join(fmt.format(x) for x in row) for row in frames)
+    row = " ".join([f"%.{precision}f"] * frames.shape[1])  # printf-style: one call per frame
+    body = "\n".join(row % tuple(values) for values in frames.tolist())
     with atomic_output(path) as tmp:
         tmp.write_text("\n".join(out) + "\n" + body + "\n", encoding="utf-8")
 
