@@ -96,10 +96,14 @@ def self_tuning(a, b, present_a, present_b, fps, skeleton):
 
 
 def score(data: Recordings, method: Method, fps: float, skeletons: dict, unit_mm: float, name: str) -> list[dict]:
-    """Rows (motion, method, the four metrics) of ``method`` on every motion of ``data``."""
+    """Rows (motion, method, the four metrics) of ``method`` on every motion of ``data``. The L1 is
+    of the estimate in the truth's sign, frame by frame and joint by joint: q and -q are one
+    rotation, and a method owes no file its sign convention (a stored take may flip sign where a
+    smoother's output stays continuous; the other metrics do not see the sign)."""
     rows = []
     for motion, clean, (a, b), (pa, pb) in zip(data.names, data.clean, data.views, data.present):
         estimate = method(a, b, pa, pb, fps, skeletons[motion])
+        estimate = np.where(np.sum(estimate * clean, axis=-1, keepdims=True) < 0, -estimate, estimate)
         rows.append({"motion": motion, "method": name, **motion_metrics(estimate, clean, skeletons[motion], unit_mm)})
     return rows
 

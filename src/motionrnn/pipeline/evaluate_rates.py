@@ -179,7 +179,8 @@ def report(results: dict, fixed: dict, config) -> str:
              "r scaled by sqrt(fps / 25)), what `--classical` used to be; learned models where the skeleton is "
              "theirs, at their own rate (the recordings resampled to it and back). Test and validation motions: the "
              f"pipeline's split (one long take: chunks of {config.chunk_seconds:g} s, alternately), at most "
-             f"{config.max_frames} frames each.", ""]
+             f"{config.max_frames} frames each. L1: of each estimate in the truth's sign, frame by frame and joint by "
+             "joint (q and -q are one rotation).", ""]
     for form in ("paper", "realistic"):
         lines += [f"## {'the paper' if form == 'paper' else 'realistic'} noise", "",
                   "| cell | test motions | method | " + " | ".join(LABELS[m] for m in SHOWN) + " |",

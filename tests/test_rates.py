@@ -1,0 +1,60 @@
+"""evaluation/rates.py: recordings as files hold them, the methods, scoring and the tuned filter."""
+
+import numpy as np
+
+from motionrnn.data.noise_config import NoiseConfig
+from motionrnn.evaluation import rates
+from motionrnn.evaluation.metrics import l1_distance
+
+
+def test_a_view_as_a_file_holds_the_last_pose_where_frames_are_lost():
+    q = np.zeros((5, 1, 4))
+    q[:, 0, 0] = [1, 2, 3, 4, 5]  # not unit: as_file normalises
+    q[:, 0, 1] = 1.0
+    held, present = rates.as_file(q, np.array([False, True, False, True, False]))
+    assert present
+    # frame 0 takes the first held frame; 2 holds 1; 4 holds 3
+    np.testing.assert_allclose(held[:, 0, 0] / held[:, 0, 1], [2, 2, 2, 4, 4])
+    np.testing.assert_allclose(np.linalg.norm(held, axis=-1), 1.0)
+    assert rates.as_file(q, np.zeros(5, bool))[1] is False
+
+
+def test_the_l1_is_of_the_rotations_whatever_sign_a_method_writes(chain_motion):
+    truth = chain_motion.rotations
+    flipped = truth.copy()
+    flipped[10:20, 2] *= -1  # the same rotations in the other sign on some cells
+    data = rates.Recordings(["chain"], [truth], [(truth, truth)], [(True, True)])
+    row, = rates.score(data, lambda a, b, pa, pb, fps, skel: flipped, 30.0, {"chain": chain_motion.skeleton}, 1.0, "m")
+    assert l1_distance(flipped, truth) > 0.5  # the quaternions differ ...
+    assert row["l1"] < 1e-12 and row["geodesic_deg"] < 1e-5  # ... the rotations do not
+
+
+def test_recordings_are_drawn_once_per_seed_and_every_method_reduces_the_noise(chain_motion):
+    truth = chain_motion.rotations
+    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=0.02, imprecision_std=0.0, p=0.0,
+                        renormalize=True)
+    first = rates.recordings(["chain"], [truth], noise, seed=3)
+    again = rates.recordings(["chain"], [truth], noise, seed=3)
+    np.testing.assert_array_equal(first.views[0][0], again.views[0][0])
+    skeletons = {"chain": chain_motion.skeleton}
+    raw, = rates.score(first, lambda a, b, pa, pb, fps, skel: a, 30.0, skeletons, 1.0, "view A")
+    methods = {"three_line": rates.three_line(9, 2), "self_tuning": rates.self_tuning,
+               "fixed_rts": rates.fixed_rts({"q": 100.0, "r": 0.02, "gate": 3.0})}
+    for name, method in methods.items():
+        row, = rates.score(first, method, 30.0, skeletons, 1.0, name)
+        assert row["geodesic_deg"] < raw["geodesic_deg"], name
+
+
+def test_the_three_line_filter_is_tuned_per_metric_on_the_validation_recordings(chain_motion):
+    truth = chain_motion.rotations
+    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=0.03, imprecision_std=0.0, p=0.0,
+                        renormalize=True)
+    data = rates.recordings(["chain"], [truth], noise, seed=0)
+    skeletons = {"chain": chain_motion.skeleton}
+    choice = rates.tune_three_line(data, 30.0, skeletons, 1.0)
+    assert set(choice) >= {"geodesic_deg", "mpjpe_mm", "accel_error"}
+    grid = [(w, o) for w in rates.SAVGOL_WINDOWS for o in rates.SAVGOL_ORDERS if w <= len(truth)]
+    for metric, point in choice.items():
+        best = rates.score(data, rates.three_line(*point), 30.0, skeletons, 1.0, "")[0][metric]
+        assert all(best <= rates.score(data, rates.three_line(*p), 30.0, skeletons, 1.0, "")[0][metric] + 1e-12
+                   for p in grid)
