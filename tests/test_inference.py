@@ -242,6 +242,15 @@ def test_different_lengths_are_trimmed_to_the_shorter_with_a_warning(files, capl
     assert "trimmed to 120" in caplog.text
 
 
+def test_a_view_at_another_rate_is_resampled_to_view_as_with_a_warning(files, caplog):
+    trained = load_checkpoint(files["ckpt"], "smoother")
+    a, b = read_bvh(files["a"]), read_bvh(files["b"])
+    half = b.with_frames(b.rotations[::2], b.root_positions[::2], b.fps / 2)
+    smoothed = smooth_motions(trained, a, half).motion
+    assert smoothed.num_frames == 149 and smoothed.fps == a.fps  # the half-rate view ends a frame early
+    assert f"at {b.fps / 2:g} fps: b resampled to {a.fps:g} fps" in caplog.text
+
+
 def test_checkpoint_of_another_skeleton_or_without_joint_names_is_a_clear_error(files, tmp_path):
     other = load_checkpoint(smoother_checkpoint(tmp_path / "o.ckpt", ["root", "spine", "head", "arm", "finger"]),
                             "smoother")

@@ -229,6 +229,8 @@ def _paired(view_a: Motion, view_b: Motion | None) -> tuple[Motion, Motion | Non
         return view_a, None
     check_same_skeleton(view_a, view_b)
     if view_b.fps != view_a.fps:
+        log.warning("%s is at %g fps, %s at %g fps: %s resampled to %g fps", view_a.name, view_a.fps, view_b.name,
+                    view_b.fps, view_b.name, view_a.fps)
         view_b = resample(view_b, view_a.fps)
     frames = min(view_a.num_frames, view_b.num_frames)
     if view_a.num_frames != view_b.num_frames:
