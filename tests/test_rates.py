@@ -58,3 +58,26 @@ def test_the_three_line_filter_is_tuned_per_metric_on_the_validation_recordings(
         best = rates.score(data, rates.three_line(*point), 30.0, skeletons, 1.0, "")[0][metric]
         assert all(best <= rates.score(data, rates.three_line(*p), 30.0, skeletons, 1.0, "")[0][metric] + 1e-12
                    for p in grid)
+
+
+def test_a_cell_above_the_files_rate_samples_a_smooth_motion_not_slerp_kinks():
+    from motionrnn.data.resample import resample
+    from motionrnn.geometry.quaternion import from_expmap
+    from motionrnn.motion import Motion, Skeleton
+
+    def rotations(fps, seconds=2.0):
+        t = np.arange(int(seconds * fps) + 1)[:, None, None] / fps
+        return from_expmap(np.array([[[0.0, 0.0, 1.0]]]) * np.sin(2 * np.pi * 0.7 * t))
+
+    skeleton = Skeleton(["root"], [-1], [[0.0, 0.0, 0.0]])
+    source = Motion("m", skeleton, rotations(30.0), np.zeros((61, 3)), 30.0)
+    truth = rotations(120.0)
+    spline, slerp = rates.at_rate(source, 120.0), resample(source, 120.0)
+    assert spline.fps == 120.0 and spline.num_frames == len(truth) == slerp.num_frames
+    angle = lambda q: 2 * np.arctan2(q[:, 0, 3], q[:, 0, 0])  # noqa: E731  (about z)
+    accel = lambda q: np.abs(np.diff(angle(q), 2)).mean()  # noqa: E731
+    error = lambda q: np.abs(np.diff(angle(q) - angle(truth), 2)).mean()  # noqa: E731
+    assert error(spline.rotations) < 0.05 * error(slerp.rotations)  # SLERP's kinks at every source frame
+    assert error(slerp.rotations) > 0.1 * accel(truth)
+    taken = rates.at_rate(Motion("m", skeleton, rotations(120.0), np.zeros((241, 3)), 120.0), 30.0)
+    np.testing.assert_array_equal(taken.rotations, rotations(120.0)[::4])  # an integer ratio keeps frames

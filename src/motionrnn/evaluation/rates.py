@@ -21,19 +21,43 @@ from typing import Callable
 
 import numpy as np
 
+from scipy.interpolate import CubicSpline
+
 from motionrnn.baselines import filters, kalman
 from motionrnn.baselines.self_tuning import self_tuning_smooth
+from motionrnn.data.resample import integer_step
 from motionrnn.data.noise import synthesize_set
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.evaluation.metrics import motion_metrics
 from motionrnn.evaluation.smoothing import METRICS
-from motionrnn.geometry.quaternion import qnormalize
-from motionrnn.motion import Skeleton
+from motionrnn.geometry.quaternion import make_continuous, qnormalize
+from motionrnn.motion import Motion, Skeleton
 
 # The three-line filter's Savitzky-Golay grid; windows longer than a motion leave it unfiltered.
 SAVGOL_WINDOWS = (5, 7, 9, 11, 15, 21, 31, 45, 61)
 SAVGOL_ORDERS = (2, 3)
 FIXED_FPS = 25.0  # the rate the fixed parameters were chosen at
+
+
+def at_rate(motion: Motion, fps: float) -> Motion:
+    """The motion at ``fps`` as a capture at that rate would hold it: an integer ratio keeps every
+    k-th frame; any other samples a cubic spline through the sign-continuous quaternions (and the
+    root positions and translations) at i / fps within the motion's span, normalised. Not SLERP
+    between neighbouring frames (data.resample): that motion is piecewise geodesic, so upsampled its
+    accelerations pile up on the source frames (CMU takes 60 -> 120 fps: 0.5-1.1 mm/frame² apart
+    from the spline's, as much as a smoother's whole error), which no smoother should reproduce."""
+    k = integer_step(motion.fps, fps)
+    if k is not None:
+        taken = motion.take(slice(None, None, k))
+        return taken.with_frames(taken.rotations, taken.root_positions, float(fps))
+    if motion.num_frames < 2:
+        return motion.with_frames(motion.rotations, motion.root_positions, float(fps))
+    source = np.arange(motion.num_frames) / motion.fps
+    times = np.arange(int(np.floor(source[-1] * fps + 1e-9)) + 1) / fps
+    spline = lambda x: CubicSpline(source, x, axis=0)(times)  # noqa: E731
+    translations = None if motion.translations is None else spline(motion.translations)
+    return motion.with_frames(qnormalize(spline(make_continuous(motion.rotations, axis=0))),
+                              spline(motion.root_positions), float(fps), translations)
 
 
 @dataclass

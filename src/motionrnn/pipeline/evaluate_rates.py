@@ -140,7 +140,7 @@ def evaluate_rates(settings: Settings) -> tuple[Path, dict]:
         motions, _ = load_store(Path(settings.paths.ingested) / f"{cell.dataset.name}.npz")
         native = motions[0].fps
         fps = cell.fps or native
-        at_rate = [m if fps == m.fps else resample(m, fps) for m in motions]
+        at_rate = [m if fps == m.fps else rates.at_rate(m, fps) for m in motions]
         split = split_names(settings, cell.dataset, at_rate, config.chunk_seconds)
         test, validation = within(split["test"], config.max_frames), within(split["validation"], config.max_frames)
         skeletons = {m.name: m.skeleton for m in test + validation}
@@ -170,7 +170,8 @@ def _cell_text(c: dict) -> str:
 
 def report(results: dict, fixed: dict, config) -> str:
     lines = ["# Smoothing at the files' own frame rates", "",
-             "Each cell: a dataset at one frame rate; two recordings of each test motion drawn with the noise form, "
+             "Each cell: a dataset at one frame rate (every k-th frame for an integer ratio, else a cubic spline "
+             "through the takes' frames: SLERP between frames would leave kinks that count as acceleration); two recordings of each test motion drawn with the noise form, "
              "as files hold them (unit quaternions, a dropped frame holding the last pose), every method at the "
              "cell's rate. `self_tuning` is what `motionrnn smooth` does with no options (its noise levels estimated "
              "from each file); `three_line`: 3-frame median per view, the views' mean, Savitzky-Golay, its window and "
@@ -192,7 +193,7 @@ def report(results: dict, fixed: dict, config) -> str:
                         for m in SHOWN]
                 shown = [f"**{values[m]:.3g}**" if b else f"{values[m]:.3g}" for m, b in zip(SHOWN, best)]
                 lines.append(f"| {key} | {cell['test_motions']} | {method} | " + " | ".join(shown) + " |")
-        lines += ["", f"`self_tuning` against the best baseline of each cell and metric (mean vs mean, relative "
+        lines += ["", "`self_tuning` against the best baseline of each cell and metric (mean vs mean, relative "
                       "difference and the 95% bootstrap interval of the paired mean difference over the test motions):", "",
                   "| cell | " + " | ".join(LABELS[m] for m in SHOWN) + " | at or below on all three |",
                   "|---|" + "---|" * len(SHOWN) + "---|"]
