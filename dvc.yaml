@@ -279,6 +279,7 @@ stages:
       - src/motionrnn/geometry
       - src/motionrnn/inference.py
       - src/motionrnn/io
+      - src/motionrnn/learned.py
       - src/motionrnn/models
       - src/motionrnn/motion.py
       - src/motionrnn/pipeline/__init__.py
@@ -348,6 +349,7 @@ stages:
       - src/motionrnn/geometry
       - src/motionrnn/inference.py
       - src/motionrnn/io
+      - src/motionrnn/learned.py
       - src/motionrnn/models
       - src/motionrnn/motion.py
       - src/motionrnn/pipeline/__init__.py
@@ -420,6 +422,7 @@ stages:
       - src/motionrnn/geometry
       - src/motionrnn/inference.py
       - src/motionrnn/io
+      - src/motionrnn/learned.py
       - src/motionrnn/models
       - src/motionrnn/motion.py
       - src/motionrnn/pipeline/__init__.py

@@ -1,7 +1,7 @@
 """Smoothing speed of `motionrnn smooth` (the offline model) and `--online` (the causal model, one
 frame per call), at the model sizes of the `cpu` and `paper` profiles, on one thread.
 
-Times motionrnn.inference.smooth_motions (joint selection, resampling, the model, resampling
+Times motionrnn.learned.smooth_motions (joint selection, resampling, the model, resampling
 back, embedding into the hierarchy; file reading and writing excluded) on two synthetic 60 fps
 recordings of a 23-joint skeleton, with randomly initialised smoothers: speed does not depend on
 the weights. The designs and sizes are those the profile composes (conf/config.yaml, conf/trainer/):
@@ -31,7 +31,7 @@ import torch
 
 from motionrnn.pipeline.config import compose
 from motionrnn.geometry.quaternion import from_expmap
-from motionrnn.inference import Trained, model_frames, smooth_motions
+from motionrnn.learned import Trained, model_frames, smooth_motions
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.models.streaming import StreamingSmoother
 from motionrnn.motion import Motion, Skeleton

@@ -22,7 +22,8 @@ from pathlib import Path
 import numpy as np
 from classical_baselines import noise_configs  # benchmarks/: the paper's and the webcam noise
 
-from motionrnn.inference import load_checkpoint, smooth_motions, smooth_motions_classical, synthetic_recording
+from motionrnn.inference import smooth_motions_classical, synthetic_recording
+from motionrnn.learned import load_checkpoint, smooth_motions
 from motionrnn.io import read_motion
 from motionrnn.scoring import score
 

@@ -99,7 +99,7 @@ def no_work(monkeypatch):
         raise AssertionError("work started before the output path was checked")
 
     monkeypatch.setattr("motionrnn.io.read_motion", work)
-    monkeypatch.setattr("motionrnn.inference.load_checkpoint", work)
+    monkeypatch.setattr("motionrnn.learned.load_checkpoint", work)
 
 
 @pytest.mark.parametrize("command", ["smooth", "predict", "noisy", "render"])

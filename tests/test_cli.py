@@ -24,3 +24,13 @@ def test_inspect_bad_input_is_one_line_exit_2(tmp_path):
         assert done.returncode == 2
         assert str(path) in done.stderr and "Traceback" not in done.stderr
         assert len(done.stderr.strip().splitlines()) == 1
+
+
+def test_the_default_smooth_starts_without_torch(chain_motion, tmp_path):
+    """The self-tuning path needs no model: the command does not pay torch's start-up (seconds)."""
+    write_bvh(chain_motion, tmp_path / "a.bvh")
+    code = ("import sys; from motionrnn.cli import main; "
+            f"main(['smooth', {str(tmp_path / 'a.bvh')!r}, '-o', {str(tmp_path / 'out.bvh')!r}]); "
+            "print('torch' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "False" and (tmp_path / "out.bvh").is_file()

@@ -11,7 +11,8 @@ from motionrnn.data.noise import motion_rng, synthesize_view
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.geometry.kinematics import global_rotations
 from motionrnn.geometry.quaternion import from_expmap, qnormalize
-from motionrnn.inference import load_checkpoint, smooth_motions, smooth_motions_classical, smooth_views
+from motionrnn.inference import smooth_motions_classical
+from motionrnn.learned import load_checkpoint, smooth_motions, smooth_views
 from motionrnn.io.bvh import read_bvh, write_bvh
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.models.tasks import PredictorTask

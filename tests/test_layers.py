@@ -16,6 +16,7 @@ LAYERS = [
     ("data", "models"),
     ("evaluation", "render"),
     ("inference", "scoring"),
+    ("learned",),
     ("cli",),
     ("pipeline",),
 ]

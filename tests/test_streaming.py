@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from motionrnn.inference import smooth_views
+from motionrnn.learned import smooth_views
 from motionrnn.models.smoother import Smoother
 from motionrnn.models.streaming import StreamingSmoother
 from tests.conftest import random_quaternions

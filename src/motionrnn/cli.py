@@ -43,6 +43,8 @@ def _smooth(args: argparse.Namespace) -> None:
     from motionrnn.io.files import write_text
 
     learned = args.learned or args.checkpoint is not None
+    if learned:
+        from motionrnn import learned as models
     if args.classical and learned:
         raise UserError("--classical smooths without a model: leave out --learned and --checkpoint")
     views = (args.view_a,) if args.view_b is None else (args.view_a, args.view_b)
@@ -53,10 +55,10 @@ def _smooth(args: argparse.Namespace) -> None:
     view_a, view_b = read_motion(args.view_a), None if args.view_b is None else read_motion(args.view_b)
     note = None
     if learned:
-        trained = inference.load_checkpoint(checkpoint, "smoother")
+        trained = models.load_checkpoint(checkpoint, "smoother")
         note = _no_model_note(trained, view_a, view_b)
     if learned and note is None:
-        result = inference.smooth_motions(trained, view_a, view_b, args.online, progress=sys.stderr.isatty())
+        result = models.smooth_motions(trained, view_a, view_b, args.online, progress=sys.stderr.isatty())
         what = f"the learned smoother ({checkpoint}, at its {trained.fps:g} fps) on its {len(trained.joint_names)} joints"
         if result.noise is not None:
             what += f", the self-tuning smoother on the other {len(result.noise_joints)}"
@@ -96,7 +98,7 @@ def _no_model_note(trained, view_a, view_b) -> str | None:
 
 
 def _predict(args: argparse.Namespace) -> None:
-    from motionrnn.inference import load_checkpoint, predict_motion
+    from motionrnn.learned import load_checkpoint, predict_motion
     from motionrnn.io import read_motion
     from motionrnn.io.bvh import write_bvh
 

@@ -74,7 +74,7 @@ def within(motions: list[Motion], max_frames: int) -> list[Motion]:
 def learned_smoothers(settings: Settings) -> dict[str, tuple[list[str], rates.Method]]:
     """The offline learned smoother under paths.models (named by its cell), with its joints: at its
     own rate, the recordings resampled to it and the estimate sampled back at the cell's frames."""
-    from motionrnn.inference import load_checkpoint, smooth_views
+    from motionrnn.learned import load_checkpoint, smooth_views
 
     path = Path(settings.paths.models) / "smoother" / "best.ckpt"
     if not path.is_file():

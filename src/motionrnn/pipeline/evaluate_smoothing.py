@@ -15,7 +15,7 @@ from motionrnn.evaluation.smoothing import (CAUSAL, CLASSICAL, FIXED, METRICS, b
                                             tuning_set, plot_frames, plot_l1_distribution,
                                             plot_per_motion_l1, rows_csv, summarize)
 from motionrnn.evaluation.statistics import paired_comparison
-from motionrnn.inference import smooth_views
+from motionrnn.learned import smooth_views
 from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
 from motionrnn.io.views import load_noisy_set
