@@ -61,6 +61,7 @@ bench: setup data-check
 	python benchmarks/train_throughput.py --output reports/benchmarks/train_throughput.jsonl
 	python benchmarks/smooth_speed.py --output reports/benchmarks/smooth_speed.json
 	python benchmarks/self_tuning_speed.py --output reports/benchmarks/self_tuning_speed.json
+	python benchmarks/command_time.py --output reports/benchmarks/command_time.json
 	python benchmarks/threads.py --output reports/benchmarks/threads.json   # on an otherwise idle machine
 	python benchmarks/user_workflow.py --output reports/benchmarks/user_workflow.md      # needs make repro's models
 	python benchmarks/user_workflow.py --noise webcam --output reports/benchmarks/user_workflow_webcam.md
