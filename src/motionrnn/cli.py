@@ -43,10 +43,10 @@ def _smooth(args: argparse.Namespace) -> None:
     from motionrnn.io.files import write_text
 
     learned = args.learned or args.checkpoint is not None
-    if learned:
-        from motionrnn import learned as models
     if args.classical and learned:
         raise UserError("--classical smooths without a model: leave out --learned and --checkpoint")
+    if learned:
+        from motionrnn import learned as models  # torch: only for a model
     views = (args.view_a,) if args.view_b is None else (args.view_a, args.view_b)
     checkpoint = args.checkpoint or (ONLINE_SMOOTHER if args.online else OFFLINE_SMOOTHER)
     out = check_output(args.output, (".bvh",), views + ((checkpoint,) if learned else ()))

@@ -20,12 +20,11 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-
 from scipy.interpolate import CubicSpline
 
 from motionrnn.baselines import filters, kalman
 from motionrnn.baselines.self_tuning import self_tuning_smooth
-from motionrnn.data.resample import integer_step
+from motionrnn.data.resample import integer_step, resample
 from motionrnn.data.noise import synthesize_set
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.evaluation.metrics import motion_metrics
@@ -46,12 +45,8 @@ def at_rate(motion: Motion, fps: float) -> Motion:
     between neighbouring frames (data.resample): that motion is piecewise geodesic, so upsampled its
     accelerations pile up on the source frames (CMU takes 60 -> 120 fps: 0.5-1.1 mm/frame² apart
     from the spline's, as much as a smoother's whole error), which no smoother should reproduce."""
-    k = integer_step(motion.fps, fps)
-    if k is not None:
-        taken = motion.take(slice(None, None, k))
-        return taken.with_frames(taken.rotations, taken.root_positions, float(fps))
-    if motion.num_frames < 2:
-        return motion.with_frames(motion.rotations, motion.root_positions, float(fps))
+    if integer_step(motion.fps, fps) is not None or motion.num_frames < 2:
+        return resample(motion, fps)  # frames as they are: nothing to interpolate
     source = np.arange(motion.num_frames) / motion.fps
     times = np.arange(int(np.floor(source[-1] * fps + 1e-9)) + 1) / fps
     spline = lambda x: CubicSpline(source, x, axis=0)(times)  # noqa: E731

@@ -171,7 +171,8 @@ def _cell_text(c: dict) -> str:
 def report(results: dict, fixed: dict, config) -> str:
     lines = ["# Smoothing at the files' own frame rates", "",
              "Each cell: a dataset at one frame rate (every k-th frame for an integer ratio, else a cubic spline "
-             "through the takes' frames: SLERP between frames would leave kinks that count as acceleration); two recordings of each test motion drawn with the noise form, "
+             "through the takes' frames: SLERP between frames would leave kinks that count as acceleration); two "
+             "recordings of each test motion drawn with the noise form, "
              "as files hold them (unit quaternions, a dropped frame holding the last pose), every method at the "
              "cell's rate. `self_tuning` is what `motionrnn smooth` does with no options (its noise levels estimated "
              "from each file); `three_line`: 3-frame median per view, the views' mean, Savitzky-Golay, its window and "
