@@ -291,6 +291,7 @@ stages:
       - src/motionrnn/pipeline/tracking.py
       - src/motionrnn/render.py
       - src/motionrnn/sections.py
+      - src/motionrnn/sync.py
       - data/resampled
       - data/noisy
       - models/smoother
@@ -360,6 +361,7 @@ stages:
       - src/motionrnn/pipeline/stages/evaluate_rates.py
       - src/motionrnn/render.py
       - src/motionrnn/sections.py
+      - src/motionrnn/sync.py
       - data/ingested
       - data/splits
       - models/smoother
@@ -440,6 +442,7 @@ stages:
       - src/motionrnn/pipeline/training.py
       - src/motionrnn/render.py
       - src/motionrnn/sections.py
+      - src/motionrnn/sync.py
       - conf
       - data/resampled
       - data/splits

@@ -1,6 +1,7 @@
 """`motionrnn smooth`'s default (the self-tuning smoother) under conditions the pipeline's own
-evaluation does not cover: noise forms that are not the paper's, frame rates from 24 to 240 fps,
-every joint of three skeletons, and one recording instead of two.
+evaluation does not cover: noise forms that are not the paper's, two recordings of uneven
+quality, frame rates from 24 to 240 fps, every joint of three skeletons, and one recording
+instead of two.
 
 Each clean take (the shared raw files, resampled with the pipeline's SLERP to each rate) gets two
 synthetic recordings (`motionrnn noisy`: seeds 1 and 2, renormalised as a BVH file holds them), or
@@ -54,7 +55,12 @@ NOISES = {
     "long bursts": dataclasses.replace(PAPER, p=0.02, burst_mean_length=20.0),
     # every component lost independently, more often
     "component spikes": dataclasses.replace(PAPER, p=0.05, lost_granularity="component"),
+    # uneven recordings: view A with a quarter of the paper's imprecision, view B four times it
+    # (a recording 16 times noisier than the other); the one-view row is the cleaner one alone
+    "uneven views": (dataclasses.replace(PAPER, imprecision_mean=0.00125, imprecision_std=0.0005),
+                     dataclasses.replace(PAPER, imprecision_mean=0.02, imprecision_std=0.008)),
 }
+ONE_VIEW = ("paper", "uneven views")  # the noise forms also smoothed from view A alone
 MAX_SECONDS = 30.0  # of each take, to keep the run short
 
 
@@ -73,14 +79,15 @@ def main() -> None:
                                             motion.root_positions[: int(MAX_SECONDS * motion.fps)], motion.fps)
                 clean.append(resample(motion, rate))
             for noise_name, noise in NOISES.items():
+                noise_a, noise_b = noise if isinstance(noise, tuple) else (noise, noise)
                 for views in (2, 1):
-                    if views == 1 and noise_name != "paper":
+                    if views == 1 and noise_name not in ONE_VIEW:
                         continue
                     scores = {"self-tuning": [], "three-line": []}
                     line_filter = three_line(5, 2)  # the issue's reference, untuned
                     for truth in clean:
-                        a = synthetic_recording(truth, 1, noise)
-                        b = synthetic_recording(truth, 2, noise) if views == 2 else None
+                        a = synthetic_recording(truth, 1, noise_a)
+                        b = synthetic_recording(truth, 2, noise_b) if views == 2 else None
                         smoothed = smooth_motions_classical(a, b).motion
                         line = line_filter(a.rotations, (a if b is None else b).rotations, True, b is not None, truth.fps, None)
                         line = truth.with_frames(line, a.root_positions, truth.fps)

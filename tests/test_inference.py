@@ -126,14 +126,16 @@ def test_smooth_with_no_options_is_the_self_tuning_smoother_and_reports_what_it_
     line = capsys.readouterr().out
     main(["smooth", str(files["a"]), str(files["b"]), "-o", str(explicit), "--classical"])
     assert read_bvh(default).rotations.tobytes() == read_bvh(explicit).rotations.tobytes()
-    assert line.count("\n") == 1 and "self-tuning smoother" in line and "deg" in line and "Hz" in line
+    assert line.count("\n") == 1 and "self-tuning smoother" in line and "Hz" in line
+    assert "noise A " in line and ", B " in line and "deg" in line  # each recording's noise
     report = json.loads((tmp_path / "r.json").read_text())
     assert report["method"] == "self-tuning" and report["checkpoint"] is None
     assert [row["joint"] for row in report["self_tuning"]] == list(read_bvh(files["a"]).skeleton.names)
-    assert all(row["views"] == "both" and row["noise_deg"] > 0 and row["cutoff_hz"] > 0 for row in report["self_tuning"])
+    assert all(row["views"] == "both" and row["noise_deg_a"] > 0 and row["noise_deg_b"] > 0 and row["cutoff_hz"] > 0
+               for row in report["self_tuning"])
     # the root's jitter (0.01 units in each view) is measured from the views' disagreement
     [root] = report["positions"]
-    assert root["column"] == "root" and root["views"] == "both" and 0.007 < root["noise"] < 0.013, root
+    assert root["column"] == "root" and root["views"] == "both" and 0.007 < root["noise_a"] < 0.013, root
     assert "root position: noise" in line
 
 
@@ -283,3 +285,36 @@ def test_predict_writes_observed_plus_n_frames(files, tmp_path, capsys):
     assert continued.skeleton.same_topology(truth.skeleton)
     assert np.allclose(np.abs(np.sum(continued.rotations[:75] * truth.rotations[::2], -1)), 1.0, atol=1e-5)
     assert np.allclose(continued.root_positions[75:], truth.root_positions[-2])  # held: the last observed frame
+
+
+def test_a_recording_that_started_earlier_is_aligned_and_the_offset_reported(tmp_path, caplog, capsys):
+    import json
+
+    truth = recording(frames=300)
+    b = noisy(truth, 2)
+    before = noisy(recording(frames=12, seed=5), 3)  # 12 frames of something else before the take
+    paths = {name: tmp_path / f"{name}.bvh" for name in ("truth", "a", "b", "aligned", "as_is", "forced")}
+    write_bvh(truth, paths["truth"])
+    write_bvh(noisy(truth, 1), paths["a"])
+    write_bvh(b.with_frames(np.concatenate([before.rotations, b.rotations]),
+                            np.concatenate([before.root_positions, b.root_positions]), b.fps), paths["b"])
+    report = tmp_path / "r.json"
+    main(["smooth", str(paths["a"]), str(paths["b"]), "-o", str(paths["aligned"]), "--report", str(report)])
+    assert "b runs 12 frames (0.24 s) behind a: aligned" in caplog.text
+    assert json.loads(report.read_text())["offset_frames"] == 12
+    main(["smooth", str(paths["a"]), str(paths["b"]), "-o", str(paths["as_is"]), "--offset", "0"])
+    aligned, as_is = read_bvh(paths["aligned"]), read_bvh(paths["as_is"])
+    assert aligned.num_frames == as_is.num_frames == 300
+    assert position_error(aligned, truth) < 0.5 * position_error(as_is, truth)
+    # a given offset is taken as it is: view A's first 5 frames have no frame of B beside them
+    main(["smooth", str(paths["a"]), str(paths["b"]), "-o", str(paths["forced"]), "--offset", "-5"])
+    assert read_bvh(paths["forced"]).num_frames == 295
+    capsys.readouterr()
+    for bad in (["--offset", "400"], ["--offset", "x"]):
+        with pytest.raises(SystemExit) as exit_info:
+            main(["smooth", str(paths["a"]), str(paths["b"]), "-o", str(tmp_path / "bad.bvh"), *bad])
+        assert exit_info.value.code == 2 and ("no frame that both" in capsys.readouterr().err or bad[1] == "x")
+    with pytest.raises(SystemExit):
+        main(["smooth", str(paths["a"]), "-o", str(tmp_path / "bad.bvh"), "--offset", "3"])
+    assert "--offset pairs two recordings" in capsys.readouterr().err
+    assert not (tmp_path / "bad.bvh").exists()

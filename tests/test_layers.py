@@ -12,7 +12,7 @@ LAYERS = [
     ("errors", "sections"),
     ("geometry",),
     ("motion",),
-    ("io", "baselines"),
+    ("io", "baselines", "sync"),
     ("data", "models"),
     ("evaluation", "render"),
     ("inference", "scoring"),

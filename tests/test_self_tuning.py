@@ -47,6 +47,38 @@ def test_the_noise_level_is_measured_from_the_views_disagreement(rng):
         assert np.allclose(report.r, std, rtol=0.2), report.r
 
 
+def test_each_views_noise_is_measured_and_the_noisier_view_weighs_less(rng):
+    """Two views four times apart in noise: their difference gives only the sum of the variances,
+    the innovations each view's share (the estimate leans towards an even split where the motion
+    departs from the model). Weighted alike, their mean is worse than the better view."""
+    clean = smooth_motion(rng, frames=900)
+    a, b = view(rng, clean, 0.003, spikes=0.01), view(rng, clean, 0.012, spikes=0.01)
+    valid = every_frame(clean)
+    out, report = self_tuning_smooth(a, b, valid, valid, FPS)
+    assert np.all(report.r[0] < 0.6 * report.r[1]) and np.allclose(report.r[1], 0.012, rtol=0.2), report.r
+    alone, _ = self_tuning_smooth(a, np.zeros_like(a), valid, ~valid, FPS)
+    assert angle_deg(out, clean).mean() < 0.95 * angle_deg(alone, clean).mean()
+    swapped, report = self_tuning_smooth(b, a, valid, valid, FPS)  # the order of the views does not matter
+    assert np.all(report.r[1] < 0.6 * report.r[0]) and np.allclose(report.r[0], 0.012, rtol=0.2), report.r
+
+
+def test_views_whose_noise_drifts_over_frames_are_split_about_evenly(rng):
+    """Jitter correlated over frames (AR(1), 0.9) looks like motion to a white-noise model, whose
+    innovations then tell the views apart poorly (here, on a fast motion, by up to 1.9 times):
+    alike views stay alike."""
+    clean = smooth_motion(rng, frames=900, hz=(1.0, 3.0))
+    valid = every_frame(clean)
+
+    def drifting(std):
+        jitter = np.zeros(clean.shape)
+        for t in range(1, len(clean)):
+            jitter[t] = 0.9 * jitter[t - 1] + rng.normal(0, std * np.sqrt(1 - 0.81), clean.shape[1:])
+        return qnormalize(clean + jitter)
+
+    _, report = self_tuning_smooth(drifting(0.01), drifting(0.01), valid, valid, FPS)
+    assert np.all(np.abs(np.log2(report.r[0] / report.r[1])) < 0.25), report.r
+
+
 def test_a_fast_motion_gets_a_larger_process_noise_than_a_slow_one(rng):
     clean = smooth_motion(rng, frames=600, joints=2, hz=[0.3, 3.0])
     a, b = view(rng, clean), view(rng, clean)
@@ -105,7 +137,8 @@ def test_one_view_alone_is_smoothed_and_beats_the_raw_view(rng, online):
     valid = every_frame(clean)
     out, report = self_tuning_smooth(a, np.zeros_like(a), valid, ~valid, FPS, online=online)
     assert report.views == ("a",) * 4
-    assert np.all((report.r > 0.005) & (report.r < 0.02))  # the view's own noise (0.01), from it alone
+    assert np.all((report.r[0] > 0.005) & (report.r[0] < 0.02))  # the view's own noise (0.01), from it alone
+    assert np.isnan(report.r[1]).all()  # view B: not used
     assert angle_deg(out, clean).mean() < 0.6 * angle_deg(a, clean).mean()
 
 
@@ -139,7 +172,7 @@ def test_any_joint_count_and_frame_rate(rng, joints, fps):
     a, b = view(rng, clean), view(rng, clean)
     valid = every_frame(clean)
     out, report = self_tuning_smooth(a, b, valid, valid, fps)
-    assert out.shape == clean.shape and len(report.r) == joints and report.fps == fps
+    assert out.shape == clean.shape and report.r.shape == (2, joints) and report.fps == fps
     assert angle_deg(out, clean).mean() < angle_deg(filters.fuse(a, b, valid, valid), clean).mean()
     assert len(report.format().splitlines()) == joints + 2
 
@@ -264,7 +297,7 @@ def test_positions_are_smoothed_with_their_noise_measured_and_lost_ones_gated_in
     assert np.allclose(in_metres * 100, estimate, rtol=1e-6, atol=1e-6)
     # One view: its noise from its own innovations; its bias stays (only a second view shows it).
     alone, one = self_tuning_positions(a, np.zeros_like(a), ones, ~ones, 60.0, size=170.0)
-    assert one.views == ("a",) and np.allclose(one.r, 1.0, rtol=0.3)
+    assert one.views == ("a",) and np.allclose(one.r[0], 1.0, rtol=0.3)
     raw = np.linalg.norm(a - clean, axis=-1).mean()
     assert np.linalg.norm(alone - clean, axis=-1).mean() < 0.5 * raw
     with pytest.raises(ValueError, match="size must be positive"):

@@ -45,6 +45,8 @@ def _smooth(args: argparse.Namespace) -> None:
     learned = args.learned or args.checkpoint is not None
     if args.classical and learned:
         raise UserError("--classical smooths without a model: leave out --learned and --checkpoint")
+    if args.offset is not None and args.view_b is None:
+        raise UserError("--offset pairs two recordings: give view B too, or leave out --offset")
     if learned:
         from motionrnn import learned as models  # torch: only for a model
     views = (args.view_a,) if args.view_b is None else (args.view_a, args.view_b)
@@ -58,12 +60,12 @@ def _smooth(args: argparse.Namespace) -> None:
         trained = models.load_checkpoint(checkpoint, "smoother")
         note = _no_model_note(trained, view_a, view_b)
     if learned and note is None:
-        result = models.smooth_motions(trained, view_a, view_b, args.online, progress=sys.stderr.isatty())
+        result = models.smooth_motions(trained, view_a, view_b, args.online, sys.stderr.isatty(), args.offset)
         what = f"the learned smoother ({checkpoint}, at its {trained.fps:g} fps) on its {len(trained.joint_names)} joints"
         if result.noise is not None:
             what += f", the self-tuning smoother on the other {len(result.noise_joints)}"
     else:
-        result = inference.smooth_motions_classical(view_a, view_b, args.online)
+        result = inference.smooth_motions_classical(view_a, view_b, args.online, args.offset)
         what = "the self-tuning smoother on every joint, " + ("from view A alone" if view_b is None else "both views")
     write_bvh(result.motion, out)
     mode = "causally (each frame from the frames up to it)" if args.online else "offline"
@@ -74,7 +76,8 @@ def _smooth(args: argparse.Namespace) -> None:
     print(f"{out}: {result.motion.num_frames} frames at {result.motion.fps:g} fps; {what}{noise}, {mode}: "
           f"{result.model_frames / max(result.model_seconds, 1e-9):.0f} frames/s")
     if args.report is not None:
-        details = {"output": str(out), "views": list(views), "frames": result.motion.num_frames,
+        details = {"output": str(out), "views": list(views), "offset_frames": result.offset,
+                   "frames": result.motion.num_frames,
                    "fps": result.motion.fps, "method": result.method, "online": args.online, "note": note,
                    "checkpoint": str(checkpoint) if result.method == "learned" else None,
                    "seconds": round(result.model_seconds, 4),
@@ -209,6 +212,10 @@ def build_parser() -> argparse.ArgumentParser:
                              "on its joints; the self-tuning smoother for the others, or for every joint when the "
                              "file lacks the model's joints")
     smooth.add_argument("--checkpoint", help="a trained smoother to use instead (implies --learned)")
+    smooth.add_argument("--offset", type=int, metavar="FRAMES",
+                        help="view B's frame that shows view A's first (negative: view A's frame -FRAMES shows B's "
+                             "first; 0: frame for frame); default: the lag at which the recordings agree clearly best, "
+                             "else 0")
     smooth.add_argument("--report", help="also write what was done to this .json: method, model, per joint the "
                                          "estimated noise levels")
     smooth.set_defaults(func=_smooth)

@@ -17,8 +17,10 @@ import numpy as np
 
 from motionrnn.baselines.self_tuning import NoiseReport
 from motionrnn.data.resample import resample
+from motionrnn.errors import UserError
 from motionrnn.geometry.quaternion import qnormalize
 from motionrnn.motion import Motion, canonicalize, check_same_skeleton, embed_joints
+from motionrnn.sync import time_offset
 
 log = logging.getLogger(__name__)
 
@@ -34,6 +36,7 @@ class Smoothed:
     noise: NoiseReport | None = None  # the self-tuning smoother's estimates, of the joints it smoothed
     noise_joints: list[str] | None = None  # ... their names
     positions: Positions | None = None  # the smoothed positions and their estimates
+    offset: int = 0        # view B's frame that shows view A's first (paired_views)
 
 
 @dataclass
@@ -98,21 +101,36 @@ def smooth_positions(view_a: Motion, view_b: Motion | None, online: bool = False
     return Positions(out[:, 0], translations, noise, [names[k] for k in moving])
 
 
-def paired_views(view_a: Motion, view_b: Motion | None) -> tuple[Motion, Motion | None]:
+def paired_views(view_a: Motion, view_b: Motion | None, offset: int | None = None) -> tuple[Motion, Motion | None, int]:
     """Two recordings of one performance on one skeleton, frame for frame: view B resampled to
-    A's rate when they differ, the longer one trimmed. No view B: view A alone."""
+    A's rate when they differ, shifted by ``offset`` frames (B's frame ``offset`` shows A's first
+    frame; negative: A's frame -offset shows B's first; None: the lag sync.time_offset finds, 0
+    where none is clear), the frames outside what both hold dropped. Returns the views and the
+    offset. No view B: view A alone (offset 0)."""
     if view_b is None:
-        return view_a, None
+        return view_a, None, 0
     check_same_skeleton(view_a, view_b)
     if view_b.fps != view_a.fps:
         log.warning("%s is at %g fps, %s at %g fps: %s resampled to %g fps", view_a.name, view_a.fps, view_b.name,
                     view_b.fps, view_b.name, view_a.fps)
         view_b = resample(view_b, view_a.fps)
+    shifted = offset is not None and offset != 0
+    if offset is None:
+        offset = time_offset(canonicalize(view_a).rotations, canonicalize(view_b).rotations, view_a.fps)
+        if offset:
+            later, earlier = (view_b, view_a) if offset > 0 else (view_a, view_b)
+            log.warning("%s runs %d frames (%.3g s) behind %s: aligned (--offset sets it, --offset 0 takes the files "
+                        "frame for frame)", later.name, abs(offset), abs(offset) / view_a.fps, earlier.name)
+            shifted = True
+    if offset >= view_b.num_frames or -offset >= view_a.num_frames:
+        raise UserError(f"an offset of {offset} frames leaves no frame that both {view_a.name} "
+                        f"({view_a.num_frames} frames) and {view_b.name} ({view_b.num_frames}) hold")
+    view_a, view_b = view_a.take(slice(max(-offset, 0), None)), view_b.take(slice(max(offset, 0), None))
     frames = min(view_a.num_frames, view_b.num_frames)
     if view_a.num_frames != view_b.num_frames:
-        log.warning("%s has %d frames, %s %d: both trimmed to %d", view_a.name, view_a.num_frames, view_b.name,
-                    view_b.num_frames, frames)
-    return view_a.take(slice(frames)), view_b.take(slice(frames))
+        log.warning("%s has %d frames, %s %d%s: both trimmed to %d", view_a.name, view_a.num_frames, view_b.name,
+                    view_b.num_frames, " once aligned" if shifted else "", frames)
+    return view_a.take(slice(frames)), view_b.take(slice(frames)), offset
 
 
 def merged_motion(view_a: Motion, smoothed: Motion, rest: Motion, positions: Positions) -> Motion:
@@ -142,7 +160,7 @@ def classical_estimate(view_a: Motion, view_b: Motion | None, online: bool = Fal
 
 def noise_of_joints(noise: NoiseReport, joints: list[int]) -> NoiseReport:
     """The estimates of some joints of a NoiseReport."""
-    return dataclasses.replace(noise, views=tuple(noise.views[j] for j in joints), r=noise.r[joints], q=noise.q[joints],
+    return dataclasses.replace(noise, views=tuple(noise.views[j] for j in joints), r=noise.r[:, joints], q=noise.q[joints],
                                cutoff_hz=noise.cutoff_hz[joints], gated=noise.gated[:, joints],
                                manoeuvres=noise.manoeuvres[joints], restarts=noise.restarts[joints])
 
@@ -152,10 +170,23 @@ def _span(values: np.ndarray) -> str:
     return low if low == high else f"{low}-{high}"
 
 
+def _views_noise(r: np.ndarray, unit: str) -> str:
+    """Each used view's noise (r (2, J), NaN where a view is not used) as a span over the joints."""
+    spans = [f"{name} {_span(row[np.isfinite(row)])}" for name, row in zip("AB", r) if np.isfinite(row).any()]
+    return f"noise {', '.join(spans) or 'unknown'} {unit}"
+
+
+def _optional(value: float, digits: int | None = None) -> float | None:
+    """A JSON number, or null for a view not used."""
+    if not np.isfinite(value):
+        return None
+    return round(float(value), digits) if digits is not None else float(value)
+
+
 def noise_summary(noise: NoiseReport) -> str:
     """The estimated noise levels in a few words, for the command's one line."""
     gated = 100 * float(noise.gated.mean())
-    return (f"noise {_span(np.degrees(2 * noise.r))} deg, cut-off {_span(noise.cutoff_hz)} Hz, {gated:.2g}% of "
+    return (f"{_views_noise(np.degrees(2 * noise.r), 'deg')}, cut-off {_span(noise.cutoff_hz)} Hz, {gated:.2g}% of "
             "measurements gated out")
 
 
@@ -165,40 +196,47 @@ def position_summary(positions: Positions) -> str:
     if noise is None:
         return "no position moves"
     what = "root position" if positions.names == ["root"] else f"{len(positions.names)} position channels"
-    return (f"{what}: noise {_span(noise.r)} file units, cut-off {_span(noise.cutoff_hz)} Hz, "
+    return (f"{what}: {_views_noise(noise.r, 'file units')}, cut-off {_span(noise.cutoff_hz)} Hz, "
             f"{100 * float(noise.gated.mean()):.2g}% gated out")
 
 
 def position_details(positions: Positions) -> list[dict]:
     """Per moving position column (the root, a joint's translation), what the self-tuning
-    smoother estimated (the --report file's rows; noise in the file's unit)."""
+    smoother estimated (the --report file's rows; each view's noise in the file's unit, null for
+    a view not used)."""
     noise = positions.noise
     return [] if noise is None else [
-        {"column": name, "views": noise.views[k], "noise": float(noise.r[k]), "cutoff_hz": round(float(noise.cutoff_hz[k]), 4),
+        {"column": name, "views": noise.views[k], "noise_a": _optional(noise.r[0, k]), "noise_b": _optional(noise.r[1, k]),
+         "cutoff_hz": round(float(noise.cutoff_hz[k]), 4),
          "gated_a": round(float(noise.gated[0, k]), 5), "gated_b": round(float(noise.gated[1, k]), 5),
          "manoeuvres": round(float(noise.manoeuvres[k]), 5), "restarts": round(float(noise.restarts[k]), 5)}
         for k, name in enumerate(positions.names)]
 
 
 def noise_details(noise: NoiseReport, names: list[str]) -> list[dict]:
-    """Per joint, what the self-tuning smoother estimated (the --report file's rows)."""
-    return [{"joint": name, "views": noise.views[j], "noise_deg": round(float(np.degrees(2 * noise.r[j])), 5),
-             "r": float(noise.r[j]), "q_per_s3": float(noise.q[j]), "cutoff_hz": round(float(noise.cutoff_hz[j]), 4),
+    """Per joint, what the self-tuning smoother estimated (the --report file's rows; each view's
+    noise, null for a view not used)."""
+    degrees = np.degrees(2 * noise.r)
+    return [{"joint": name, "views": noise.views[j], "noise_deg_a": _optional(degrees[0, j], 5),
+             "noise_deg_b": _optional(degrees[1, j], 5), "r_a": _optional(noise.r[0, j]), "r_b": _optional(noise.r[1, j]),
+             "q_per_s3": float(noise.q[j]), "cutoff_hz": round(float(noise.cutoff_hz[j]), 4),
              "gated_a": round(float(noise.gated[0, j]), 5), "gated_b": round(float(noise.gated[1, j]), 5),
              "manoeuvres": round(float(noise.manoeuvres[j]), 5), "restarts": round(float(noise.restarts[j]), 5)}
             for j, name in enumerate(names)]
 
 
-def smooth_motions_classical(view_a: Motion, view_b: Motion | None, online: bool = False) -> Smoothed:
+def smooth_motions_classical(view_a: Motion, view_b: Motion | None, online: bool = False,
+                             offset: int | None = None) -> Smoothed:
     """Smooth one or two recordings with no trained model: every joint of any skeleton, at the
-    files' own frame rate (``classical_estimate``), and their positions (``smooth_positions``)."""
-    view_a, view_b = paired_views(view_a, view_b)
+    files' own frame rate (``classical_estimate``), and their positions (``smooth_positions``);
+    the views paired by ``paired_views`` (``offset``: its)."""
+    view_a, view_b, offset = paired_views(view_a, view_b, offset)
     started = time.perf_counter()
     smoothed, noise = classical_estimate(view_a, view_b, online)
     positions = smooth_positions(view_a, view_b, online)
     seconds = time.perf_counter() - started
     return Smoothed(merged_motion(view_a, smoothed, smoothed, positions), view_a.num_frames, seconds, "self-tuning", noise,
-                    list(view_a.skeleton.names), positions)
+                    list(view_a.skeleton.names), positions, offset)
 
 
 def synthetic_recording(motion: Motion, seed: int, noise=None) -> Motion:

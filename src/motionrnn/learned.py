@@ -147,13 +147,13 @@ def _smooth_online(model, view_a, view_b, valid_a, valid_b, progress: bool) -> n
 
 
 def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: bool = False,
-                   progress: bool = False) -> inference.Smoothed:
+                   progress: bool = False, offset: int | None = None) -> inference.Smoothed:
     """Smooth two recordings of one performance into one motion on view A's hierarchy and frame
     rate with a trained model (at its frame rate: the input is resampled to it and the estimate
     back). Joints the model does not see get the self-tuning estimate of both views
     (``classical_estimate``, causal when ``online``); the positions by ``smooth_positions``.
-    View B is resampled to A's rate when they differ; the longer view is trimmed."""
-    view_a, view_b = inference.paired_views(view_a, view_b)
+    The views are paired by ``inference.paired_views`` (``offset``: its)."""
+    view_a, view_b, offset = inference.paired_views(view_a, view_b, offset)
     part_a, part_b = model_frames(view_a, trained), model_frames(view_b, trained)
     valid = np.ones(part_a.num_frames, dtype=bool)  # a BVH file holds every frame
     started = time.perf_counter()
@@ -168,7 +168,7 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
         noise = inference.noise_of_joints(noise, [view_a.skeleton.names.index(n) for n in unseen])
     positions = inference.smooth_positions(view_a, view_b, online)
     return inference.Smoothed(inference.merged_motion(view_a, at_input_rate, rest, positions), part_a.num_frames,
-                              seconds, "learned", noise, unseen if unseen else None, positions)
+                              seconds, "learned", noise, unseen if unseen else None, positions, offset)
 
 
 @torch.no_grad()

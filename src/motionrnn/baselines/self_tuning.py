@@ -9,11 +9,11 @@ of standard deviation ``r``. Per joint:
    hemisphere) holds no motion: only the two views' noise and the difference of their per-motion
    biases. Its median is the bias difference, which is split between the views (each moved
    half-way to the other), so that a view alone is not off by half of it where the other is gated
-   out. r is the robust scale of the rest (median of its squared norm in the tangent space, 3
-   degrees of freedom): lost tracking does not count. The fraction of frames beyond 4 sigma is the
-   outlier rate. A view that is continuous in fewer than half its frame pairs (it moves faster
-   than a body can, and more than DEAD_STEP a frame: a dead view of pure noise) is dropped for
-   that joint.
+   out. The robust scale of the rest (median of its squared norm in the tangent space, 3
+   degrees of freedom) is the sum of the views' noise variances: lost tracking does not count.
+   The fraction of frames beyond 4 sigma is the outlier rate. A view that is continuous in
+   fewer than half its frame pairs (it moves faster than a body can, and more than DEAD_STEP a
+   frame: a dead view of pure noise) is dropped for that joint.
 2. q by maximum likelihood of the filter's innovations: an octave grid of cut-off frequencies
    (0.05 Hz to Nyquist) for all joints in one compiled pass (the candidates as extra columns),
    then the half-octaves beside each joint's best, and a parabola through the three. The
@@ -24,6 +24,13 @@ of standard deviation ``r``. Per joint:
    maximum likelihood, at prior probability MANOEUVRE_P: a foot striking the floor, or data that
    jumps). Without the manoeuvres a few impacts would set q; without the outliers, lost frames.
    A view's gate is thus where its innovation becomes less likely than a random rotation.
+   Then the views' shares of the noise, by maximum likelihood at that q (SPLIT_GRID, then a
+   parabola): the difference cannot tell a clean view and a noisy one from two middling ones,
+   the innovations can (a noisier view strays further from the prediction), and the views are
+   fused by inverse variance. Two recordings rarely have the same noise (a camera nearer the
+   performer, a better tracker); weighted alike, a view four times noisier than the other makes
+   their mean worse than the better view alone. Where the noise is not white (the difference's
+   lag-one autocorrelation), the split is drawn towards even in proportion.
 3. The estimate: the Rauch-Tung-Striebel smoother of the same filter with Q_SCALE times the ML q
    (acceleration error wants a smoother estimate than the likeliest; near the optimum geodesic
    error and MPJPE pay only to second order), cut where the filter restarted after losing track,
@@ -49,8 +56,8 @@ times the body's size, so that the unit of the file does not matter.
 ONLINE_FIT_SECONDS of the file: the estimates of those frames use frames up to the end of that
 span; every later frame uses only itself and earlier frames.
 
-The frame loops are compiled (numba); the fit costs about 12 filter passes of the joints (at 60
-fps: 10 octaves and 2 half-octaves, all in one compiled call each), the estimate 2 more.
+The frame loops are compiled (numba); the fit costs about 19 filter passes of the joints (at 60
+fps: 10 octaves, 2 half-octaves and 7 splits, all in one compiled call each), the estimate 2 more.
 """
 
 from __future__ import annotations
@@ -82,6 +89,7 @@ DEAD_CONTINUITY = 0.5      # a view continuous in fewer of its frame pairs than 
 DEAD_STEP = 0.25           # continuous: no faster than a body moves, or than this (about 29 deg) a frame:
                            # at high rates noisy views of a body move more per frame than it does
 MIN_FRAMES = 3             # for an estimate of a joint's r
+SPLIT_GRID = np.arange(-3.0, 3.5)  # log2 of view A's noise over view B's tried (8 times either way)
 
 _LOG_2PI = math.log(2 * math.pi)
 _LOG_RANDOM = -math.log(math.pi**2)  # density of a random rotation: uniform on the half 3-sphere
@@ -354,10 +362,11 @@ def _rts(prior_q, prior_v, prior_p, post_q, post_v, post_p, cut, sq):
 @dataclass(frozen=True)
 class NoiseReport:
     """What the smoother estimated, per joint (J,): which views it used ('both', 'a', 'b' or
-    'none'), the measurement noise r (quaternion components; about 2 r radians of rotation per
-    axis), the process noise q it smoothed with (components^2 / s^3) and the cut-off frequency
-    that makes (Hz), the fraction of each view's usable frames gated out as outliers (2, J), and
-    the fractions of frames taken as manoeuvres and restarts after losing track."""
+    'none'), each view's measurement noise r (2, J; quaternion components, about 2 r radians of
+    rotation per axis; NaN for a view it did not use), the process noise q it smoothed with
+    (components^2 / s^3) and the cut-off frequency that makes (Hz), the fraction of each view's
+    usable frames gated out as outliers (2, J), and the fractions of frames taken as manoeuvres
+    and restarts after losing track."""
 
     fps: float
     views: tuple[str, ...]
@@ -370,12 +379,15 @@ class NoiseReport:
 
     def format(self, names=None) -> str:
         """A table of the estimated noise levels, one joint a line."""
-        names = list(names) if names is not None else [str(j) for j in range(len(self.r))]
+        names = list(names) if names is not None else [str(j) for j in range(len(self.views))]
         width = max([len("joint")] + [len(n) for n in names])
-        lines = [f"{'joint':<{width}}  views  noise (deg)  q (1/s^3)  cut-off (Hz)  gated A  gated B  manoeuvres",
-                 f"{'':-<{width}}  -----  -----------  ---------  ------------  -------  -------  ----------"]
+        lines = [f"{'joint':<{width}}  views  noise A (deg)  noise B (deg)  q (1/s^3)  cut-off (Hz)  gated A  gated B"
+                 "  manoeuvres",
+                 f"{'':-<{width}}  -----  -------------  -------------  ---------  ------------  -------  -------"
+                 "  ----------"]
         for j, name in enumerate(names):
-            lines.append(f"{name:<{width}}  {self.views[j]:<5}  {math.degrees(2 * self.r[j]):>11.3f}  {self.q[j]:>9.3g}"
+            noise = "  ".join(f"{math.degrees(2 * r):>13.3f}" if np.isfinite(r) else f"{'-':>13}" for r in self.r[:, j])
+            lines.append(f"{name:<{width}}  {self.views[j]:<5}  {noise}  {self.q[j]:>9.3g}"
                          f"  {self.cutoff_hz[j]:>12.2f}  {100 * self.gated[0, j]:>6.1f}%  {100 * self.gated[1, j]:>6.1f}%"
                          f"  {100 * self.manoeuvres[j]:>9.1f}%")
         return "\n".join(lines)
@@ -460,14 +472,25 @@ def _tangent2(x, unit):
     return np.sum(x * x, -1) - radial * radial
 
 
+def _whiteness(residual):
+    """1 less the lag-one autocorrelation of residuals (T, J, 4; NaN where not counted), within
+    [0, 1] (J,): 1 for white noise, near 0 for noise that drifts slowly."""
+    pairs = np.isfinite(residual[1:]) & np.isfinite(residual[:-1])
+    lag = np.where(pairs, residual[1:] * residual[:-1], 0.0).sum(axis=(0, 2))
+    power = np.where(pairs, residual[1:] ** 2, 0.0).sum(axis=(0, 2))
+    return np.clip(1 - lag / np.maximum(power, 1e-300), 0.0, 1.0)
+
+
 def _two_view_noise(views, ok, space):
     """Per joint from the frames both views hold: the bias difference d (J, 4, in view A's sign),
-    r (J,: NaN with fewer than MIN_FRAMES such frames) and the outlier rate (J,)."""
+    r (J,: NaN with fewer than MIN_FRAMES such frames), the outlier rate (J,) and the whiteness
+    of the noise (J,: of the inliers' difference, see _whiteness)."""
     a, b = views
     both = ok[0] & ok[1]
     flip = _flips(a, b, space)
     enough = both.sum(axis=0) >= MIN_FRAMES
     d, r, outlier = np.zeros(a.shape[1:]), np.full(a.shape[1], np.nan), np.full(a.shape[1], ONE_VIEW_OUTLIER_P)
+    whiteness = np.ones(a.shape[1])
     if enough.any():
         a, b, flip, both = a[:, enough], b[:, enough], flip[:, enough], both[:, enough]
         diff = np.where(both[..., None], a - flip * b, np.nan)
@@ -477,9 +500,10 @@ def _two_view_noise(views, ok, space):
         spread2 = np.where(both, _tangent2(diff - d[enough], unit), np.nan)  # 2 r^2 chi2(3) for inliers
         r[enough] = np.sqrt(np.maximum(np.nanmedian(spread2, axis=0) / (2 * _CHI2_3_MEDIAN), space.r_floor**2))
         beyond = (spread2 > 2 * 16 * r[enough] ** 2).sum(axis=0) / both.sum(axis=0)
+        whiteness[enough] = _whiteness(np.where((spread2 <= 2 * 16 * r[enough] ** 2)[..., None], diff - d[enough], np.nan))
         # An outlier of either view leaves one far pair: half of them are each view's.
         outlier[enough] = np.clip(beyond / 2, MIN_OUTLIER_P, 0.5)
-    return d, r, outlier
+    return d, r, outlier, whiteness
 
 
 def _one_view_scale(views, ok, use, space):
@@ -541,15 +565,20 @@ def _grid(fps: float) -> np.ndarray:
     return (2 * math.pi * LOWEST_HZ * 2.0 ** np.arange(count) / fps) ** 4
 
 
-def _scan(views, ok, fps, space, r, two, log_out, ratio):
+def _fused(r2, two):
+    """The fused measurement's variance (J,) of each joint's views' variances r2 (2, J): inverse-variance
+    weighting of two views; a one-view joint's own (both rows hold it)."""
+    return np.where(two, r2[0] * r2[1] / (r2[0] + r2[1]), r2[0])
+
+
+def _scan(views, ok, fps, space, r2, two, log_out, ratio):
     """The log-likelihood (J, K) of each joint's candidates q = ratio (J, K) times its fused
     measurement variance; for one-view joints (not ``two``) maximised over the noise scale, which
     multiplies q and r^2 alike and so leaves the gains as they were (the scale, (J, K); 1 for
     two-view joints)."""
     joints, k = ratio.shape
-    fused = np.where(two, r**2 / 2, r**2)
-    cols = _Columns(np.repeat(np.arange(joints), k), (fused[:, None] * ratio).reshape(-1),
-                    np.repeat(np.stack([r, r]) ** 2, k, axis=1), np.repeat(log_out, k, axis=1))
+    cols = _Columns(np.repeat(np.arange(joints), k), (_fused(r2, two)[:, None] * ratio).reshape(-1),
+                    np.repeat(r2, k, axis=1), np.repeat(log_out, k, axis=1))
     _, loglik, single, _, _ = _run(views, ok, cols, fps, space, store=False)
     big, count = single.T
     with np.errstate(all="ignore"):  # each single-view term -0.5 d2 / s - 1.5 log s, with s times the scale
@@ -559,27 +588,61 @@ def _scan(views, ok, fps, space, r, two, log_out, ratio):
     return np.where(one, concentrated, loglik).reshape(joints, k), np.where(one, scale, 1.0).reshape(joints, k)
 
 
-def _fit(views, ok, fps, space, r, two, log_out):
-    """ML q per joint (frame units, J,) and r (J,): the octave grid, then the half-octaves beside
-    each joint's best and a parabola through the three (in log q). Joints with ``two`` views keep
-    their r; the others get the scale that maximises their likelihood, and a second round gates
-    with it."""
+def _vertex(y0, y1, y2):
+    """Where a parabola through (-1, y0), (0, y1), (1, y2) peaks, within [-1, 1] (the better end
+    where it has no peak)."""
+    curve = y0 - 2 * y1 + y2
+    with np.errstate(all="ignore"):
+        return np.clip(np.where(curve < 0, 0.5 * (y0 - y2) / curve, np.sign(y2 - y0)), -1.0, 1.0)
+
+
+def _split(views, ok, fps, space, r2, two, log_out, q, whiteness):
+    """Each view's share of the noise of two-view joints: their difference measures only the sum
+    of the two variances; the innovations tell them apart (a noisier view strays further from the
+    prediction). ML over SPLIT_GRID (log2 of view A's noise over view B's) at the process noise
+    q (J,), then a parabola through the best and its neighbours; times the noise's whiteness
+    (J,), since the model's white noise is what tells them apart: jitter that drifts over
+    frames looks like motion, and the split leans to even. Returns r^2 (2, J), each joint's sum
+    as it was (each view at least at the noise floor)."""
+    joints, k = len(q), len(SPLIT_GRID)
+    total = r2[0] + r2[1]
+    share = 4.0**SPLIT_GRID / (1 + 4.0**SPLIT_GRID)  # view A's share of the sum
+    cols = _Columns(np.repeat(np.arange(joints), k), np.repeat(q, k),
+                    np.stack([np.outer(total, share), np.outer(total, 1 - share)]).reshape(2, -1),
+                    np.repeat(log_out, k, axis=1))
+    _, loglik, _, _, _ = _run(views, ok, cols, fps, space, store=False)
+    loglik = loglik.reshape(joints, k)
+    rows = np.arange(joints)
+    best = np.clip(np.argmax(loglik, axis=1), 1, k - 2)
+    step = SPLIT_GRID[1] - SPLIT_GRID[0]
+    log2_ratio = SPLIT_GRID[best] + step * _vertex(loglik[rows, best - 1], loglik[rows, best], loglik[rows, best + 1])
+    log2_ratio *= whiteness
+    a = total * 4.0**log2_ratio / (1 + 4.0**log2_ratio)
+    return np.where(two, np.maximum(np.stack([a, total - a]), space.r_floor**2), r2)  # copies: both at the floor
+
+
+def _fit(views, ok, fps, space, r, two, log_out, whiteness):
+    """ML q per joint (frame units, J,) and each view's r^2 (2, J): the octave grid, then the
+    half-octaves beside each joint's best and a parabola through the three (in log q). Joints
+    with ``two`` views keep the sum of their r^2 and split it between the views (_split) at that
+    q, which stays (fitted again at the split, or scaled with the fused variance, every metric
+    came out a little worse on CMU takes at 60 and 120 fps). The others get the scale that
+    maximises their likelihood, and a second round gates with it."""
     joints = views.shape[2]
     rows = np.arange(joints)
+    r2 = np.stack([r, r]) ** 2
     coarse = np.broadcast_to(_grid(fps), (joints, len(_grid(fps))))
     for _ in range(1 if two.all() else 2):
-        loglik, scale = _scan(views, ok, fps, space, r, two, log_out, coarse)
+        loglik, scale = _scan(views, ok, fps, space, r2, two, log_out, coarse)
         best = np.argmax(loglik, axis=1)
         centre = coarse[rows, best]
-        side_loglik, side_scale = _scan(views, ok, fps, space, r, two, log_out, centre[:, None] * np.array([0.25, 4.0]))
-        y0, y1, y2 = side_loglik[:, 0], loglik[rows, best], side_loglik[:, 1]
-        curve = y0 - 2 * y1 + y2
-        with np.errstate(all="ignore"):
-            shift = np.clip(np.where(curve < 0, 0.5 * (y0 - y2) / curve, np.sign(y2 - y0)), -1.0, 1.0)
+        side_loglik, side_scale = _scan(views, ok, fps, space, r2, two, log_out, centre[:, None] * np.array([0.25, 4.0]))
+        shift = _vertex(side_loglik[:, 0], loglik[rows, best], side_loglik[:, 1])
         ratio = centre * 4.0**shift
         nearest = np.where(shift < -0.5, side_scale[:, 0], np.where(shift > 0.5, side_scale[:, 1], scale[rows, best]))
-        r = np.where(two, r, np.maximum(r * np.sqrt(nearest), space.r_floor))
-    return ratio * np.where(two, r**2 / 2, r**2), r
+        r2 = np.where(two, r2, np.maximum(r2 * nearest, space.r_floor**2))
+    q = ratio * _fused(r2, two)
+    return q, _split(views, ok, fps, space, r2, two, log_out, q, whiteness) if two.any() else r2
 
 
 def _prior_from_backward(views, ok, cols, fps, space):
@@ -619,7 +682,7 @@ def _estimate(views, ok, fps, space) -> _Fitted:
     continuity = _continuity(views, ok, max(space.max_speed / fps, space.dead_step) ** 2, space)
     dead = (continuity < DEAD_CONTINUITY) & (continuity[::-1] >= DEAD_CONTINUITY)  # not where both are
     ok = ok & ~dead[:, None, :]
-    bias, r, outlier = _two_view_noise(views, ok, space)
+    bias, r, outlier, whiteness = _two_view_noise(views, ok, space)
     fitted = _Fitted(space, dead, bias, r, np.zeros_like(r), np.log(np.stack([outlier, outlier])) + space.log_random,
                      np.isfinite(r))
     views, ok = fitted.apply(views, ok)
@@ -629,7 +692,8 @@ def _estimate(views, ok, fps, space) -> _Fitted:
         r = np.where(one, _one_view_scale(views, ok, use, space), r)
     known = np.isfinite(r)
     r = np.where(known, r, np.median(r[known]) if known.any() else space.default_r)
-    fitted.q, fitted.r = _fit(views, ok, fps, space, r, ~one, fitted.log_out)  # a joint no view holds: as if two
+    fitted.q, r2 = _fit(views, ok, fps, space, r, ~one, fitted.log_out, whiteness)  # a joint no view holds: as if two
+    fitted.r = np.sqrt(r2)
     return fitted
 
 
@@ -640,7 +704,7 @@ def _smooth(views, ok, fps, online, space):
     fitted = _estimate(np.ascontiguousarray(views[:, :span]), np.ascontiguousarray(ok[:, :span]), fps, space)
     views, ok = fitted.apply(views, ok)
     q = Q_SCALE * fitted.q
-    cols = _Columns(np.arange(joints), q, np.stack([fitted.r, fitted.r]) ** 2, fitted.log_out)
+    cols = _Columns(np.arange(joints), q, fitted.r**2, fitted.log_out)
     prior = None if online or frames < 2 else _prior_from_backward(views, ok, cols, fps, space)
     _, _, _, events, ((pq, pv, pp, sq, sv, sp), cut) = _run(views, ok, cols, fps, space, True, prior, last_resort=True,
                                                             lookahead=not online)
@@ -655,8 +719,9 @@ def _smooth(views, ok, fps, online, space):
         _signed_frames(sq, views, ok, out)
     usable = ok.sum(axis=1)
     used = np.where(usable.all(axis=0), "both", np.where(usable[0] > 0, "a", np.where(usable[1] > 0, "b", "none")))
-    fused = np.where(fitted.two, fitted.r**2 / 2, fitted.r**2)
-    report = NoiseReport(fps, tuple(str(u) for u in used), fitted.r, q * fps**3,
+    fused = _fused(fitted.r**2, fitted.two)
+    held = np.stack([(used == "both") | (used == "a"), (used == "both") | (used == "b")])
+    report = NoiseReport(fps, tuple(str(u) for u in used), np.where(held, fitted.r, np.nan), q * fps**3,
                          (q / fused) ** 0.25 * fps / (2 * math.pi), events[:, :2].T / np.maximum(usable, 1),
                          events[:, 2] / frames, events[:, 3] / frames)
     return out, report
