@@ -114,14 +114,12 @@ def paired_views(view_a: Motion, view_b: Motion | None, offset: int | None = Non
         log.warning("%s is at %g fps, %s at %g fps: %s resampled to %g fps", view_a.name, view_a.fps, view_b.name,
                     view_b.fps, view_b.name, view_a.fps)
         view_b = resample(view_b, view_a.fps)
-    shifted = offset is not None and offset != 0
     if offset is None:
         offset = time_offset(canonicalize(view_a).rotations, canonicalize(view_b).rotations, view_a.fps)
         if offset:
             later, earlier = (view_b, view_a) if offset > 0 else (view_a, view_b)
             log.warning("%s runs %d frames (%.3g s) behind %s: aligned (--offset sets it, --offset 0 takes the files "
                         "frame for frame)", later.name, abs(offset), abs(offset) / view_a.fps, earlier.name)
-            shifted = True
     if offset >= view_b.num_frames or -offset >= view_a.num_frames:
         raise UserError(f"an offset of {offset} frames leaves no frame that both {view_a.name} "
                         f"({view_a.num_frames} frames) and {view_b.name} ({view_b.num_frames}) hold")
@@ -129,7 +127,7 @@ def paired_views(view_a: Motion, view_b: Motion | None, offset: int | None = Non
     frames = min(view_a.num_frames, view_b.num_frames)
     if view_a.num_frames != view_b.num_frames:
         log.warning("%s has %d frames, %s %d%s: both trimmed to %d", view_a.name, view_a.num_frames, view_b.name,
-                    view_b.num_frames, " once aligned" if shifted else "", frames)
+                    view_b.num_frames, " once aligned" if offset else "", frames)
     return view_a.take(slice(frames)), view_b.take(slice(frames)), offset
 
 
@@ -229,7 +227,7 @@ def smooth_motions_classical(view_a: Motion, view_b: Motion | None, online: bool
                              offset: int | None = None) -> Smoothed:
     """Smooth one or two recordings with no trained model: every joint of any skeleton, at the
     files' own frame rate (``classical_estimate``), and their positions (``smooth_positions``);
-    the views paired by ``paired_views`` (``offset``: its)."""
+    the views paired by ``paired_views``, with ``offset`` as there."""
     view_a, view_b, offset = paired_views(view_a, view_b, offset)
     started = time.perf_counter()
     smoothed, noise = classical_estimate(view_a, view_b, online)

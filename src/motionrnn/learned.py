@@ -152,7 +152,7 @@ def smooth_motions(trained: Trained, view_a: Motion, view_b: Motion, online: boo
     rate with a trained model (at its frame rate: the input is resampled to it and the estimate
     back). Joints the model does not see get the self-tuning estimate of both views
     (``classical_estimate``, causal when ``online``); the positions by ``smooth_positions``.
-    The views are paired by ``inference.paired_views`` (``offset``: its)."""
+    The views are paired by ``inference.paired_views``, with ``offset`` as there."""
     view_a, view_b, offset = inference.paired_views(view_a, view_b, offset)
     part_a, part_b = model_frames(view_a, trained), model_frames(view_b, trained)
     valid = np.ones(part_a.num_frames, dtype=bool)  # a BVH file holds every frame

@@ -40,7 +40,8 @@ def time_offset(a: np.ndarray, b: np.ndarray, fps: float, max_seconds: float = M
     limit = int(min(max_seconds * fps, frames // 2))
     if limit < 1:
         return 0
-    moving = np.argsort(-np.ptp(a.reshape(len(a), -1, 4), axis=0).sum(axis=-1))[:SAMPLED_JOINTS]
+    movement = np.mean(1.0 - np.abs(np.sum(a[1:] * a[:-1], axis=-1)), axis=0)  # per joint, whatever the signs
+    moving = np.argsort(-movement)[:SAMPLED_JOINTS]
     a, b = a[:, moving], b[:, moving]
     step = max(1, round(fps / COARSE_HZ))
     coarse = {lag: _disagreement(a, b, lag) for lag in range(-limit, limit + 1) if lag % step == 0}
