@@ -659,8 +659,8 @@ def _prior_from_backward(views, ok, cols, fps, space):
 @dataclass
 class _Fitted:
     """A file's estimates per joint (J,): the views dropped as dead (2, J), the bias difference
-    (J, 4), r, q (frame units), the views' outlier log densities (2, J) and whether the joint
-    has two views."""
+    (J, 4), each view's r (2, J; before the fit, the views' common r, J,), q (frame units), the
+    views' outlier log densities (2, J) and whether the joint has two views."""
 
     space: _Space
     dead: np.ndarray
