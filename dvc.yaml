@@ -134,23 +134,20 @@ stages:
       - reports/data/noise_example.png:
           cache: false
 
-  # The four models, one stage each (`dvc repro train@smoother`): the predictor with the paper's LSTM
-  # and with QuaterNet's GRU cell, the offline smoother (`motionrnn smooth --learned`) and the causal
-  # one (`--online`). Each item names the data its task reads and the params beyond the four all share
-  # (param_a, param_b: the predictor has one, listed twice; DVC reads it once); `args` changes
-  # params.yaml keys for that training only (model.cell=gru).
+  # The four models (`dvc repro train_predictors`, `dvc repro train@smoother`): the predictor with the
+  # paper's LSTM and with QuaterNet's GRU cell, trained side by side with one thread each (a fifth
+  # less time than one after the other, the same weights), the offline smoother (`motionrnn smooth
+  # --learned`) and the causal one (`--online`), one stage each with both threads (their weights
+  # depend on the thread count). Each smoother item names its data and the params beyond those all
+  # share (param_a, param_b).
   train:
     foreach:
-      predictor: {task: predictor, args: "", data: data/splits, section: predictor,
-                  dataset: prediction_dataset.name, param_a: pipeline.predictor, param_b: pipeline.predictor}
-      predictor_gru: {task: predictor, args: model.cell=gru, data: data/splits, section: predictor,
-                      dataset: prediction_dataset.name, param_a: pipeline.predictor, param_b: pipeline.predictor}
-      smoother: {task: smoother, args: "", data: data/noisy, section: smoother, dataset: dataset.name,
+      smoother: {task: smoother, data: data/noisy, section: smoother, dataset: dataset.name,
                  param_a: noise, param_b: dataset.unit_mm}
-      smoother_online: {task: smoother_online, args: "", data: data/noisy, section: smoother,
+      smoother_online: {task: smoother_online, data: data/noisy, section: smoother,
                         dataset: dataset.name, param_a: noise, param_b: dataset.unit_mm}
     do:
-      cmd: python -m motionrnn.pipeline.stages.train ${item.task} --name ${key} ${item.args}
+      cmd: python -m motionrnn.pipeline.stages.train ${item.task} --name ${key}
       deps:
         - src/motionrnn/__init__.py
         - src/motionrnn/baselines/__init__.py
@@ -200,6 +197,65 @@ stages:
       metrics:
         - reports/train/${key}.json:
             cache: false
+
+  train_predictors:
+    cmd: >-
+      python -m motionrnn.pipeline.stages.train_side_by_side "predictor --name predictor"
+      "predictor --name predictor_gru model.cell=gru"
+    deps:
+      - src/motionrnn/__init__.py
+      - src/motionrnn/baselines/__init__.py
+      - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/data/__init__.py
+      - src/motionrnn/data/augment.py
+      - src/motionrnn/data/datamodules.py
+      - src/motionrnn/data/dataset_config.py
+      - src/motionrnn/data/noise.py
+      - src/motionrnn/data/noise_config.py
+      - src/motionrnn/data/windows.py
+      - src/motionrnn/errors.py
+      - src/motionrnn/geometry
+      - src/motionrnn/io
+      - src/motionrnn/models/__init__.py
+      - src/motionrnn/models/losses.py
+      - src/motionrnn/models/network.py
+      - src/motionrnn/models/predictor.py
+      - src/motionrnn/models/smoother.py
+      - src/motionrnn/models/smoother_task.py
+      - src/motionrnn/models/tasks.py
+      - src/motionrnn/motion.py
+      - src/motionrnn/pipeline/__init__.py
+      - src/motionrnn/pipeline/codedeps.py
+      - src/motionrnn/pipeline/config.py
+      - src/motionrnn/pipeline/settings.py
+      - src/motionrnn/pipeline/side_by_side.py
+      - src/motionrnn/pipeline/stages/__init__.py
+      - src/motionrnn/pipeline/stages/train.py
+      - src/motionrnn/pipeline/stages/train_side_by_side.py
+      - src/motionrnn/pipeline/tracking.py
+      - src/motionrnn/pipeline/training.py
+      - src/motionrnn/sections.py
+      - data/resampled
+      - data/splits
+    params:
+      - seed
+      - model
+      - trainer
+      - optim
+      - predictor
+      - prediction_dataset.name
+      - pipeline.predictor
+      - paths
+    outs:
+      - models/predictor:
+          persist: true   # an interrupted run resumes from its last checkpoint
+      - models/predictor_gru:
+          persist: true
+    metrics:
+      - reports/train/predictor.json:
+          cache: false
+      - reports/train/predictor_gru.json:
+          cache: false
 
   evaluate_predictor:
     cmd: python -m motionrnn.pipeline.stages.evaluate_predictor

@@ -5,6 +5,7 @@ others."""
 
 import dataclasses
 import re
+import shlex
 import typing
 
 import pytest
@@ -150,6 +151,16 @@ def _covered(key: str, declared: list[str]) -> bool:
 
 
 @pytest.mark.slow
+def _run_in_process(jobs: dict[str, list[str]], recorder, monkeypatch) -> None:
+    import importlib
+
+    for argv in jobs.values():  # [python, -m, module, args...]
+        module = importlib.import_module(argv[2])
+        monkeypatch.setattr(module, "load_settings", recorder.load)
+        monkeypatch.setattr("sys.argv", argv[2:])
+        module.main()
+
+
 def test_each_stage_declares_exactly_the_params_it_reads(tmp_path, rng, chain_motion, monkeypatch):
     """Runs every stage on fixture data (smoke profile) with its settings recorded; the ablation
     stage runs the experiment app, which composes conf/ itself (its deps name conf)."""
@@ -171,7 +182,9 @@ def test_each_stage_declares_exactly_the_params_it_reads(tmp_path, rng, chain_mo
         command = re.search(r"python -m (\S+)(.*)", spec["cmd"])
         module = importlib.import_module(command[1])
         monkeypatch.setattr(module, "load_settings", recorder.load)
-        monkeypatch.setattr("sys.argv", [command[1], *command[2].split()])
+        monkeypatch.setattr("sys.argv", [command[1], *shlex.split(command[2])])
+        if hasattr(module, "run_side_by_side"):  # its jobs in this process, one after the other, recorded too
+            monkeypatch.setattr(module, "run_side_by_side", lambda jobs: _run_in_process(jobs, recorder, monkeypatch))
         recorder.reset()
         module.main()
         declared = _declared(spec)

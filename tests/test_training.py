@@ -92,6 +92,23 @@ def test_same_config_and_seed_give_identical_weights(smoke_pipeline):
     assert not all(torch.equal(w1[k], w3[k]) for k in w1)
 
 
+def test_the_predictors_weights_do_not_depend_on_the_thread_count(smoke_pipeline):
+    """What lets dvc.yaml's train_predictors train the two predictors side by side with one thread
+    each: the same weights as with two (at the cpu profile's hidden size)."""
+    root, cfg = smoke_pipeline
+    cfg = json.loads(json.dumps(cfg))
+    cfg["model"]["hidden_size"] = 256
+    weights, before = [], torch.get_num_threads()
+    try:
+        for threads in (1, 2):
+            torch.set_num_threads(threads)
+            train(parse(cfg), "predictor", root / "models" / f"threads{threads}")
+            weights.append(torch.load(root / "models" / f"threads{threads}" / "last.ckpt", weights_only=False)["state_dict"])
+    finally:
+        torch.set_num_threads(before)
+    assert all(torch.equal(weights[0][k], weights[1][k]) for k in weights[0])
+
+
 def test_an_interrupted_run_resumes_from_its_last_checkpoint(smoke_pipeline, monkeypatch):
     root, cfg = smoke_pipeline
     out = root / "models" / "resume"

@@ -1,7 +1,7 @@
-"""DVC stages `train_predictor`, `train_predictor_gru`, `train_smoother` and `train_smoother_online`:
-`python -m motionrnn.pipeline.stages.train TASK [--name NAME] [KEY=VALUE ...]`. The model goes to
-paths.models/NAME and its report to reports/train/NAME.json (NAME: the task by default); each
-KEY=VALUE changes one key of params.yaml for this training only (e.g. model.cell=gru)."""
+"""One training (DVC stages `train@smoother`, `train@smoother_online`, and each job of
+`train_predictors`): `python -m motionrnn.pipeline.stages.train TASK [--name NAME] [KEY=VALUE ...]`.
+The model goes to paths.models/NAME and its report to reports/train/NAME.json (NAME: the task by
+default); each KEY=VALUE changes one key of params.yaml for this training only (e.g. model.cell=gru)."""
 
 from __future__ import annotations
 
@@ -23,14 +23,21 @@ log = logging.getLogger("motionrnn.train")
 SKIPPED = "pipeline.predictor is false"
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+def parse_args(argv: list[str] | None = None, prog: str | None = None) -> argparse.Namespace:
+    """The command line's task, name (the task's by default) and overrides."""
+    parser = argparse.ArgumentParser(prog=prog, description=__doc__)
     parser.add_argument("task", choices=TASKS)
     parser.add_argument("--name", help="the model's folder under paths.models and its report's name (default: TASK)")
     parser.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="params.yaml keys changed for this run")
-    args = parser.parse_intermixed_args()
+    args = parser.parse_intermixed_args(argv)
+    args.name = args.name or args.task
+    return args
+
+
+def main() -> None:
+    args = parse_args()
     settings = load_settings(overrides=args.overrides)
-    name = args.name or args.task
+    name = args.name
     models = Path(settings.paths.models) / name
     report = Path(settings.paths.reports) / "train" / f"{name}.json"
     if args.task == "predictor" and not settings.pipeline.predictor:
