@@ -254,6 +254,36 @@ def test_one_view_at_a_low_rate_follows_sharp_turns_and_gates_only_its_lost_fram
     assert np.all(causal.manoeuvres == 0)
 
 
+def impacts(rng, frames, fps, joints=4, mean_gap_s=0.25, speed_deg=150.0):
+    """Each joint about its own axis at a speed that jumps to a new random value (normal, std
+    ``speed_deg`` per second) at random times, about every ``mean_gap_s``: impacts."""
+    change = rng.random((frames, joints)) < 1 / (mean_gap_s * fps)
+    since = np.maximum.accumulate(np.where(change, np.arange(frames)[:, None], 0), axis=0)
+    speed = np.take_along_axis(rng.normal(0, np.radians(speed_deg), (frames, joints)), since, axis=0)
+    axes = np.eye(3)[np.arange(joints) % 3]
+    rotvec = (np.cumsum(speed, axis=0) / fps)[:, :, None] * axes[None]
+    xyzw = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_quat().reshape(frames, joints, 4)
+    return np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_two_views_that_agree_at_an_impact_are_both_kept(seed):
+    """At 120 fps an impact leaves both views far from the prediction; the cleaner view's own
+    narrow gate makes it the likelier outlier, so that without a manoeuvre of both views the
+    estimate follows the noisier one alone (the cleaner was gated out in 5-19 % of its frames,
+    errors of 4-7 degrees)."""
+    rng = np.random.default_rng(seed)
+    fps = 120.0
+    clean = impacts(rng, 720, fps)
+    noisy, cleaner = view(rng, clean, std=0.008, bias=0.0), view(rng, clean, std=0.001, bias=0.0)
+    valid = every_frame(clean)
+    out, report = self_tuning_smooth(noisy, cleaner, valid, valid, fps)
+    assert np.all(report.gated[1] < 0.005), report.gated
+    error, alone = angle_deg(out, clean), angle_deg(cleaner, clean)
+    assert error.mean() < 0.6 * alone.mean()
+    assert np.percentile(error, 99) < 1.5 * np.percentile(alone, 99)
+
+
 def test_noisy_views_at_a_high_rate_are_not_taken_for_dead_ones(rng):
     """At 240 fps views with 0.02 of white noise move more per frame than a body does; pure noise
     moves far more still."""

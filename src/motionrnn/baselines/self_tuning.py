@@ -34,8 +34,11 @@ of standard deviation ``r``. Per joint:
 3. The estimate: the Rauch-Tung-Striebel smoother of the same filter with Q_SCALE times the ML q
    (acceleration error wants a smoother estimate than the likeliest; near the optimum geodesic
    error and MPJPE pay only to second order), cut where the filter restarted after losing track,
-   taking a manoeuvre only where the views agree and would otherwise both be lost (following
-   every jerk costs acceleration error), in the sign of the views (kalman._signed), unit norm.
+   taking a manoeuvre only where the views agree and the likeliest reading without one would
+   drop a view or both (following every jerk costs acceleration error; dropping the cleaner of
+   two views that agree, where the motion jerks, costs far more: at 120 fps it was gated out in
+   5-19 % of the frames of a motion with impacts), in the sign of the views (kalman._signed),
+   unit norm.
 
 One view (the other absent, invalid or dead for a joint): r cannot come from a difference, so
 both r and q are estimated by maximum likelihood of that view's innovations (maximised over the
@@ -172,7 +175,8 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
     no radial direction), else unit quaternions. Per column: the process noise of one frame ``noise`` (N, 3) = q [1/3, 1/2,
     1], the views' noise variances r2 (2, N) and outlier log densities log_out (2, N). The state
     xq, xv (N, 4) and covariance p (N, 3) = [p00, p01, p11] start from the prior given, or from
-    _begin (``begin``). ``last_resort``: a manoeuvre only where both views would be lost.
+    _begin (``begin``). ``last_resort``: a manoeuvre of two views only where one or both would
+    be dropped without it (of one view, only where it would be).
     ``lookahead``: a frame that one view alone measures may be a manoeuvre where that view's next
     frame continues from it (offline; without, one view has no manoeuvres).
     ``store`` keeps every frame's prior and posterior and the restarts ``cut`` (T, N, ...).
@@ -252,7 +256,7 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
                     best, choice, s_best = score, _BOTH, s
                 # A manoeuvre: this frame's process noise scaled up to the innovation's ML (no
                 # scaling within 3 sigma). Two views that agree are no outliers, however far.
-                if dm > 3 * s and (choice == _NONE or not last_resort):
+                if dm > 3 * s and (choice != _BOTH or not last_resort):
                     score = log_jump + _ln3(dm, dm / 3) + agree
                     if score > best:
                         best, choice, jump, s_best = score, _BOTH, True, dm / 3
