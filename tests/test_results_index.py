@@ -20,6 +20,10 @@ def test_the_index_lists_training_costs_and_says_when_a_run_was_resumed(tmp_path
     assert "| resumed | cpu | 6000 | 1.6 (the last 186 steps, resumed) | 1,234 | 1.25 |" in text
     # Sections whose reports are missing are left out, not filled in.
     assert "## Prediction" not in text and "## Smoothing" not in text
+    assert "at the same time" not in text
+    for name in ("predictor", "predictor_gru"):  # trained side by side: the reader is told their minutes overlap
+        (train / f"{name}.json").write_text(json.dumps(_train_report(6000, 6000, 1800.0, 1.2)))
+    assert "their minutes overlap" in write_index(tmp_path).read_text()
 
 
 def test_the_index_copies_the_prediction_table_rows(tmp_path):

@@ -86,6 +86,9 @@ def costs_section(reports: Path) -> list[str]:
              "| model | profile | steps | minutes | parameters | best validation loss |", "|---|---|---|---|---|---|"]
     lines += [f"| {name} | {r['profile']} | {r['steps']} | {_minutes(r)} | {r['parameters']:,} | "
               f"{r['best_val_loss']:.6g} |" for name, r in rows]
+    if {"predictor", "predictor_gru"} <= {name for name, _ in rows}:
+        lines += ["", "The two predictors train at the same time (dvc.yaml's `train_predictors`, one thread each): "
+                  "their minutes overlap."]
     return lines + [""]
 
 
