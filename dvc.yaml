@@ -135,7 +135,7 @@ stages:
           cache: false
 
   # The four models (`dvc repro train_predictors`, `dvc repro train@smoother`): the predictor with the
-  # paper's LSTM and with QuaterNet's GRU cell, trained side by side with one thread each (a fifth
+  # paper's LSTM and with QuaterNet's GRU cell, trained side by side with one thread each (a third
   # less time than one after the other, the same weights), the offline smoother (`motionrnn smooth
   # --learned`) and the causal one (`--online`), one stage each with both threads (their weights
   # depend on the thread count). Each smoother item names its data and the params beyond those all

@@ -28,7 +28,7 @@ paths:
   test_root: ${oc.select:dataset.test_root,${dataset.root}}
 
 pipeline:
-  predictor: true  # false: train_predictor and evaluate_predictor only write a note that they were
+  predictor: true  # false: train_predictors and evaluate_predictor only write a note that they were
                    # skipped (own data without Human3.6M: setup=own_data)
 
 resample:

@@ -10,7 +10,7 @@ paths:
 prediction_dataset: ${dataset}   # the same folder, ingested once (datasets are deduplicated by name)
 extra_datasets: null
 pipeline:
-  predictor: false     # true: train_predictor trains on the folder too (its evaluation stays H3.6M's)
+  predictor: false     # true: train_predictors trains on the folder too (its evaluation stays H3.6M's)
 evaluation:
   rates:
     datasets: []       # the folder's own takes only (the shared datasets are not read)

@@ -12,7 +12,7 @@ from motionrnn.io.files import atomic_output, write_text
 from motionrnn.pipeline.config import load_settings
 from motionrnn.pipeline.stages import run_stage
 
-SKIPPED = "pipeline.predictor is false"  # as train_predictor's report says (stages/train.py)
+SKIPPED = "pipeline.predictor is false"  # as train_predictors' reports say (stages/train.py)
 
 
 def write_skipped(out: Path) -> None:
