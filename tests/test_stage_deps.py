@@ -150,7 +150,6 @@ def _covered(key: str, declared: list[str]) -> bool:
     return any(key == d or key.startswith(d + ".") for d in declared)
 
 
-@pytest.mark.slow
 def _run_in_process(jobs: dict[str, list[str]], recorder, monkeypatch) -> None:
     import importlib
 
@@ -161,6 +160,7 @@ def _run_in_process(jobs: dict[str, list[str]], recorder, monkeypatch) -> None:
         module.main()
 
 
+@pytest.mark.slow
 def test_each_stage_declares_exactly_the_params_it_reads(tmp_path, rng, chain_motion, monkeypatch):
     """Runs every stage on fixture data (smoke profile) with its settings recorded; the ablation
     stage runs the experiment app, which composes conf/ itself (its deps name conf)."""
