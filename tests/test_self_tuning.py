@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from motionrnn.baselines import filters
+from motionrnn.baselines import filters, self_tuning
 from motionrnn.baselines.self_tuning import ONLINE_FIT_SECONDS, self_tuning_positions, self_tuning_smooth
 from motionrnn.geometry.quaternion import qnormalize
 
@@ -282,6 +282,44 @@ def test_two_views_that_agree_at_an_impact_are_both_kept(seed):
     error, alone = angle_deg(out, clean), angle_deg(cleaner, clean)
     assert error.mean() < 0.6 * alone.mean()
     assert np.percentile(error, 99) < 1.5 * np.percentile(alone, 99)
+
+
+def ramped_impacts(rng, frames, fps, joints=4, mean_gap_s=0.3, speed_deg=150.0, ramp_s=0.04):
+    """As impacts, each change of speed taking ``ramp_s`` (an impact of a body takes tens of ms)."""
+    change = rng.random((frames, joints)) < 1 / (mean_gap_s * fps)
+    since = np.maximum.accumulate(np.where(change, np.arange(frames)[:, None], 0), axis=0)
+    speed = np.take_along_axis(rng.normal(0, np.radians(speed_deg), (frames, joints)), since, axis=0)
+    k = max(1, round(ramp_s * fps))
+    speed = np.stack([np.convolve(np.pad(column, (k - 1, 0), mode="edge"), np.ones(k) / k, mode="valid")
+                      for column in speed.T], axis=1)
+    axes = np.eye(3)[np.arange(joints) % 3]
+    rotvec = (np.cumsum(speed, axis=0) / fps)[:, :, None] * axes[None]
+    xyzw = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_quat().reshape(frames, joints, 4)
+    return np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_manoeuvre_bends_the_estimate_over_the_frames_beside_it(seed, monkeypatch):
+    """At 120 fps an impact spans several frames; a manoeuvre's process noise in one frame alone
+    bends the estimate there at once (twice the acceleration error measured here)."""
+    rng = np.random.default_rng(seed)
+    fps = 120.0
+    clean = ramped_impacts(rng, 720, fps)
+    a, b = view(rng, clean, std=0.005, bias=0.0), view(rng, clean, std=0.005, bias=0.0)
+    valid = every_frame(clean)
+
+    def errors():
+        out, report = self_tuning_smooth(a, b, valid, valid, fps)
+        out = out * np.where(np.sum(out * clean, -1, keepdims=True) < 0, -1.0, 1.0)
+        accel = np.linalg.norm(np.diff(out, 2, axis=0) - np.diff(clean, 2, axis=0), axis=-1).mean()
+        return angle_deg(out, clean).mean(), accel, report.manoeuvres.mean()
+
+    geodesic, accel, manoeuvres = errors()
+    monkeypatch.setattr(self_tuning, "SPREAD_SHARE", 0.0)
+    one_frame = errors()
+    assert manoeuvres == one_frame[2] > 0.005  # the first pass finds them; the second spreads them
+    assert accel < 0.7 * one_frame[1]
+    assert geodesic < 0.9 * one_frame[0]
 
 
 def test_noisy_views_at_a_high_rate_are_not_taken_for_dead_ones(rng):

@@ -38,7 +38,13 @@ of standard deviation ``r``. Per joint:
    drop a view or both (following every jerk costs acceleration error; dropping the cleaner of
    two views that agree, where the motion jerks, costs far more: at 120 fps it was gated out in
    5-19 % of the frames of a motion with impacts), in the sign of the views (kalman._signed),
-   unit norm.
+   unit norm. Offline, where the views agreed on a manoeuvre, the filter runs again with
+   SPREAD_SHARE of its process noise spread over the frames within SPREAD_SECONDS (an impact of
+   a body takes tens of milliseconds; a jump in one frame's process noise bends the estimate at
+   that frame alone: on the validation takes every cell's three errors fell or held, the
+   acceleration error by 0.7-20 %, most at 120 fps). Manoeuvres of one view are not spread:
+   spread too, under the realistic noise (bursts of loss, where one view is all there is) they
+   raised MPJPE and acceleration error at 30 and 120 fps.
 
 One view (the other absent, invalid or dead for a joint): r cannot come from a difference, so
 both r and q are estimated by maximum likelihood of that view's innovations (maximised over the
@@ -60,7 +66,8 @@ ONLINE_FIT_SECONDS of the file: the estimates of those frames use frames up to t
 span; every later frame uses only itself and earlier frames.
 
 The frame loops are compiled (numba); the fit costs about 19 filter passes of the joints (at 60
-fps: 10 octaves, 2 half-octaves and 7 splits, all in one compiled call each), the estimate 2 more.
+fps: 10 octaves, 2 half-octaves and 7 splits, all in one compiled call each), the estimate 2 more
+(3 offline where the views agreed on a manoeuvre).
 """
 
 from __future__ import annotations
@@ -82,6 +89,8 @@ from motionrnn.baselines.kalman import (
 
 Q_SCALE = 0.7              # times the ML q in the estimate: chosen once on the validation takes
 MANOEUVRE_P = 0.01         # prior probability that a frame is a manoeuvre beyond the model
+SPREAD_SECONDS = 0.03      # offline, a share of each manoeuvre's process noise goes to the frames
+SPREAD_SHARE = 0.3         # this close to it (both chosen once on the validation takes)
 ONE_VIEW_OUTLIER_P = 0.01  # a single view's prior outlier rate (two views measure theirs)
 MIN_OUTLIER_P = 1e-3       # floor of a measured outlier rate: a few frames say little
 R_FLOOR = 1e-5             # views that agree exactly (copies): noise of about 0.001 deg, not 0
@@ -168,7 +177,8 @@ def _begin(z, ok, i, j, r2, log_out, xq, xv, p, start_v, euclid):
 
 @njit(cache=True, fastmath=True)
 def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead, euclid, max_step2, start_v, begin,
-            xq, xv, p, store, prior_q, prior_v, prior_p, post_q, post_v, post_p, cut, loglik, single, events):
+            xq, xv, p, store, prior_q, prior_v, prior_p, post_q, post_v, post_p, cut, loglik, single, events, boost,
+            jumps):
     """The robust forward filter (frame units: dt = 1) over views (2, T, J, 4) and their usable
     cells ok (2, T, J); column n filters joint src[n] (several columns may filter one joint, with
     other parameters). ``euclid``: the views are positions (three components and a zero; no sign,
@@ -179,7 +189,9 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
     be dropped without it (of one view, only where it would be).
     ``lookahead``: a frame that one view alone measures may be a manoeuvre where that view's next
     frame continues from it (offline; without, one view has no manoeuvres).
-    ``store`` keeps every frame's prior and posterior and the restarts ``cut`` (T, N, ...).
+    ``store`` keeps every frame's prior and posterior and the restarts ``cut`` (T, N, ...), adds
+    each frame's ``boost`` (T, N) to its process noise (in q's shape) and keeps in ``jumps``
+    (T, N) the process noise that each manoeuvre of two views added.
     Accumulates per column the log-likelihood of the chosen hypotheses (loglik), the sum of
     d2 / s over single-view updates and their count (single (N, 2): the one-view fit of the noise
     scale), and events (N, 4): views A and B gated out, manoeuvres, restarts."""
@@ -207,6 +219,11 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
                 p[j, 0] = p00 + 2 * p01 + p11 + noise[j, 0]
                 p[j, 1] = p01 + p11 + noise[j, 1]
                 p[j, 2] = p11 + noise[j, 2]
+                if store:
+                    extra = boost[t, j]
+                    p[j, 0] += extra
+                    p[j, 1] += 1.5 * extra
+                    p[j, 2] += 3.0 * extra
             if store:
                 prior_q[t, j], prior_v[t, j], prior_p[t, j] = xq[j], xv[j], p[j]
             # Each view's innovation, flipped into the prediction's hemisphere, and its squared
@@ -328,6 +345,8 @@ def _filter(views, ok, src, noise, r2, log_out, log_jump, last_resort, lookahead
                     events[j, 2] += 1
                     if store:
                         prior_p[t, j] = p[j]
+                        if choice == _BOTH:
+                            jumps[t, j] = extra
                 p00, p01, p11 = p[j, 0], p[j, 1], p[j, 2]
                 s = p00 + r_used
                 k0, k1 = p00 / s, p01 / s
@@ -544,10 +563,11 @@ class _Columns:
 
 
 def _run(views, ok, cols: _Columns, fps: float, space: _Space, store: bool, prior=None, last_resort=False,
-         lookahead=True):
+         lookahead=True, boost=None):
     """One forward pass: the final state (xq, xv, p), loglik, single, events and, with ``store``,
-    every frame's (prior q, v, p, posterior q, v, p) and the restarts. ``lookahead``: see _filter
-    (off for a causal estimate)."""
+    every frame's (prior q, v, p, posterior q, v, p), the restarts and the two-view manoeuvres'
+    process noise (T, N). ``lookahead``: see _filter (off for a causal estimate); ``boost``
+    (T, N): process noise added to each frame's (with ``store``; none if not given)."""
     n, frames = len(cols.src), ok.shape[1]
     shape = (frames if store else 1, n)
     xq, xv, p = np.zeros((n, 4)), np.zeros((n, 4)), np.zeros((n, 3))
@@ -556,10 +576,12 @@ def _run(views, ok, cols: _Columns, fps: float, space: _Space, store: bool, prio
     kept = [np.empty(shape + (k,)) for k in (4, 4, 3, 4, 4, 3)]
     cut = np.zeros(shape, np.bool_)
     loglik, single, events = np.zeros(n), np.zeros((n, 2)), np.zeros((n, 4), np.int64)
+    boost = np.zeros(shape) if boost is None else np.ascontiguousarray(boost)
+    jumps = np.zeros(shape)
     _filter(views, ok, cols.src, cols.noise, cols.r2, cols.log_out, math.log(MANOEUVRE_P), last_resort, lookahead,
             space.euclid, (space.max_speed / fps) ** 2, space.start_speed2 / fps**2, prior is None, xq, xv, p, store,
-            *kept, cut, loglik, single, events)
-    return (xq, xv, p), loglik, single, events, (kept, cut)
+            *kept, cut, loglik, single, events, boost, jumps)
+    return (xq, xv, p), loglik, single, events, (kept, cut, jumps)
 
 
 def _grid(fps: float) -> np.ndarray:
@@ -701,6 +723,21 @@ def _estimate(views, ok, fps, space) -> _Fitted:
     return fitted
 
 
+def _spread(jumps, fps):
+    """SPREAD_SHARE of the process noise that the manoeuvres of two views added (T, N), spread
+    over the frames within SPREAD_SECONDS of each (a triangle, its sum that share), or None where
+    there is none to spread (no such manoeuvre, or a rate too low for a frame beside one)."""
+    half = round(SPREAD_SECONDS * fps)
+    if half < 1 or not jumps.any():
+        return None
+    weights = np.concatenate([np.arange(1, half + 2), np.arange(half, 0, -1)]) / (half + 1) ** 2
+    frames = len(jumps)
+    boost = np.zeros_like(jumps)
+    for k, w in zip(range(-half, half + 1), weights):
+        boost[max(0, k):frames + min(0, k)] += SPREAD_SHARE * w * jumps[max(0, -k):frames - max(0, k)]
+    return boost
+
+
 def _smooth(views, ok, fps, online, space):
     """The estimate (T, J, 4) of the views (2, T, J, 4) and its NoiseReport; see self_tuning_smooth."""
     frames, joints = ok.shape[1:]
@@ -710,8 +747,14 @@ def _smooth(views, ok, fps, online, space):
     q = Q_SCALE * fitted.q
     cols = _Columns(np.arange(joints), q, fitted.r**2, fitted.log_out)
     prior = None if online or frames < 2 else _prior_from_backward(views, ok, cols, fps, space)
-    _, _, _, events, ((pq, pv, pp, sq, sv, sp), cut) = _run(views, ok, cols, fps, space, True, prior, last_resort=True,
-                                                            lookahead=not online)
+    _, _, _, events, ((pq, pv, pp, sq, sv, sp), cut, jumps) = _run(views, ok, cols, fps, space, True, prior,
+                                                                    last_resort=True, lookahead=not online)
+    boost = None if online else _spread(jumps, fps)
+    if boost is not None:  # again, each manoeuvre's process noise shared with the frames beside it
+        manoeuvres = events[:, 2]
+        _, _, _, events, ((pq, pv, pp, sq, sv, sp), cut, _) = _run(views, ok, cols, fps, space, True, prior,
+                                                                   last_resort=True, boost=boost)
+        events[:, 2] = manoeuvres  # where the motion jerked: the first pass's
     if not online:
         smoothed = np.empty_like(sq)
         _rts(pq, pv, pp, sq, sv, sp, cut, smoothed)
