@@ -322,6 +322,20 @@ def test_a_manoeuvre_bends_the_estimate_over_the_frames_beside_it(seed, monkeypa
     assert geodesic < 0.9 * one_frame[0]
 
 
+def test_a_take_shorter_than_a_manoeuvres_spread_is_smoothed(rng):
+    """Six frames at 480 fps whose views share a step: a manoeuvre's spread (14 frames either
+    side at this rate) reaches past both ends of the take."""
+    rotvec = np.zeros((6, 2, 3))
+    rotvec[3:, :, 0] = 0.3
+    xyzw = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_quat().reshape(6, 2, 4)
+    clean = np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
+    a, b = view(rng, clean, std=0.002, bias=0.0), view(rng, clean, std=0.002, bias=0.0)
+    out, report = self_tuning_smooth(a, b, every_frame(clean), every_frame(clean), 480.0)
+    assert report.manoeuvres.sum() > 0
+    assert out.shape == clean.shape and np.allclose(np.linalg.norm(out, axis=-1), 1.0)
+    assert angle_deg(out, clean).max() < 2.0
+
+
 def test_noisy_views_at_a_high_rate_are_not_taken_for_dead_ones(rng):
     """At 240 fps views with 0.02 of white noise move more per frame than a body does; pure noise
     moves far more still."""

@@ -734,7 +734,8 @@ def _spread(jumps, fps):
     frames = len(jumps)
     boost = np.zeros_like(jumps)
     for k, w in zip(range(-half, half + 1), weights):
-        boost[max(0, k):frames + min(0, k)] += SPREAD_SHARE * w * jumps[max(0, -k):frames - max(0, k)]
+        if abs(k) < frames:  # a take shorter than the triangle has no frame that far
+            boost[max(0, k):frames + min(0, k)] += SPREAD_SHARE * w * jumps[max(0, -k):frames - max(0, k)]
     return boost
 
 
