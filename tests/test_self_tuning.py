@@ -254,12 +254,16 @@ def test_one_view_at_a_low_rate_follows_sharp_turns_and_gates_only_its_lost_fram
     assert np.all(causal.manoeuvres == 0)
 
 
-def impacts(rng, frames, fps, joints=4, mean_gap_s=0.25, speed_deg=150.0):
+def impacts(rng, frames, fps, joints=4, mean_gap_s=0.25, speed_deg=150.0, ramp_s=0.0):
     """Each joint about its own axis at a speed that jumps to a new random value (normal, std
-    ``speed_deg`` per second) at random times, about every ``mean_gap_s``: impacts."""
+    ``speed_deg`` per second) at random times, about every ``mean_gap_s``: impacts, each change of
+    speed taking ``ramp_s`` (an impact of a body takes tens of ms; 0: within one frame)."""
     change = rng.random((frames, joints)) < 1 / (mean_gap_s * fps)
     since = np.maximum.accumulate(np.where(change, np.arange(frames)[:, None], 0), axis=0)
     speed = np.take_along_axis(rng.normal(0, np.radians(speed_deg), (frames, joints)), since, axis=0)
+    k = max(1, round(ramp_s * fps))
+    speed = np.stack([np.convolve(np.pad(column, (k - 1, 0), mode="edge"), np.ones(k) / k, mode="valid")
+                      for column in speed.T], axis=1)
     axes = np.eye(3)[np.arange(joints) % 3]
     rotvec = (np.cumsum(speed, axis=0) / fps)[:, :, None] * axes[None]
     xyzw = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_quat().reshape(frames, joints, 4)
@@ -284,27 +288,13 @@ def test_two_views_that_agree_at_an_impact_are_both_kept(seed):
     assert np.percentile(error, 99) < 1.5 * np.percentile(alone, 99)
 
 
-def ramped_impacts(rng, frames, fps, joints=4, mean_gap_s=0.3, speed_deg=150.0, ramp_s=0.04):
-    """As impacts, each change of speed taking ``ramp_s`` (an impact of a body takes tens of ms)."""
-    change = rng.random((frames, joints)) < 1 / (mean_gap_s * fps)
-    since = np.maximum.accumulate(np.where(change, np.arange(frames)[:, None], 0), axis=0)
-    speed = np.take_along_axis(rng.normal(0, np.radians(speed_deg), (frames, joints)), since, axis=0)
-    k = max(1, round(ramp_s * fps))
-    speed = np.stack([np.convolve(np.pad(column, (k - 1, 0), mode="edge"), np.ones(k) / k, mode="valid")
-                      for column in speed.T], axis=1)
-    axes = np.eye(3)[np.arange(joints) % 3]
-    rotvec = (np.cumsum(speed, axis=0) / fps)[:, :, None] * axes[None]
-    xyzw = Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_quat().reshape(frames, joints, 4)
-    return np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
-
-
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_manoeuvre_bends_the_estimate_over_the_frames_beside_it(seed, monkeypatch):
     """At 120 fps an impact spans several frames; a manoeuvre's process noise in one frame alone
     bends the estimate there at once (twice the acceleration error measured here)."""
     rng = np.random.default_rng(seed)
     fps = 120.0
-    clean = ramped_impacts(rng, 720, fps)
+    clean = impacts(rng, 720, fps, mean_gap_s=0.3, ramp_s=0.04)
     a, b = view(rng, clean, std=0.005, bias=0.0), view(rng, clean, std=0.005, bias=0.0)
     valid = every_frame(clean)
 
