@@ -291,7 +291,7 @@ def test_two_views_that_agree_at_an_impact_are_both_kept(seed):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_manoeuvre_bends_the_estimate_over_the_frames_beside_it(seed, monkeypatch):
     """At 120 fps an impact spans several frames; a manoeuvre's process noise in one frame alone
-    bends the estimate there at once (twice the acceleration error measured here)."""
+    bends the estimate there at once (nearly twice the acceleration error measured here)."""
     rng = np.random.default_rng(seed)
     fps = 120.0
     clean = impacts(rng, 720, fps, mean_gap_s=0.3, ramp_s=0.04)
