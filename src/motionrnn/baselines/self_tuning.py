@@ -77,6 +77,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+from scipy.ndimage import convolve1d
 
 from motionrnn.baselines.kalman import (
     _EPS,
@@ -730,13 +731,8 @@ def _spread(jumps, fps):
     half = round(SPREAD_SECONDS * fps)
     if half < 1 or not jumps.any():
         return None
-    weights = np.concatenate([np.arange(1, half + 2), np.arange(half, 0, -1)]) / (half + 1) ** 2
-    frames = len(jumps)
-    boost = np.zeros_like(jumps)
-    for k, w in zip(range(-half, half + 1), weights):
-        if abs(k) < frames:  # a take shorter than the triangle has no frame that far
-            boost[max(0, k):frames + min(0, k)] += SPREAD_SHARE * w * jumps[max(0, -k):frames - max(0, k)]
-    return boost
+    triangle = np.concatenate([np.arange(1, half + 2), np.arange(half, 0, -1)]) / (half + 1) ** 2
+    return convolve1d(SPREAD_SHARE * jumps, triangle, axis=0, mode="constant")
 
 
 def _smooth(views, ok, fps, online, space):
