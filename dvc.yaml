@@ -152,6 +152,7 @@ stages:
         - src/motionrnn/__init__.py
         - src/motionrnn/baselines/__init__.py
         - src/motionrnn/baselines/kalman.py
+        - src/motionrnn/baselines/self_tuning.py
         - src/motionrnn/data/__init__.py
         - src/motionrnn/data/augment.py
         - src/motionrnn/data/datamodules.py
@@ -206,6 +207,7 @@ stages:
       - src/motionrnn/__init__.py
       - src/motionrnn/baselines/__init__.py
       - src/motionrnn/baselines/kalman.py
+      - src/motionrnn/baselines/self_tuning.py
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py

@@ -38,7 +38,7 @@ smoother:
   - 0
   - 1
   - 2
-  base: kalman_rts
+  base: self_tuning
   base_params:
   - q: 10.0
     r: 0.02

@@ -5,8 +5,8 @@ self-tuning smoother and the pipeline's smoother (trained at the paper's 25 fps,
 
 The 60 fps model is the pipeline's smoother with one key changed (`resample.fps=60`), trained by
 hand in a scratch worktree with the cpu profile (the same step budget and 30-frame window: half a
-second at 60 fps, 1.2 s at 25); its base is the pipeline's (the fixed-parameter robust RTS), not the
-self-tuning smoother. At 60 fps it runs on the file's frames as they are; at the other rates it
+second at 60 fps, 1.2 s at 25); its base is the pipeline's (the self-tuning smoother, fitted to each
+training window and to each whole recording it smooths). At 60 fps it runs on the file's frames as they are; at the other rates it
 is resampled to 60 and back, as the 25 fps model is to 25. The rows of the 25 fps model and of the
 self-tuning smoother are the committed `reports/smoothing_rates/metrics.json`; this run
 recomputes the cells with the 60 fps model, same recordings and seeds.

@@ -58,11 +58,12 @@ smoother:             # the offline model (`motionrnn smooth`); `online` below c
   fusion: gate         # gate: learned per-joint weights over both views at the frames `taps`, plus a
                        #   correction | mean: a correction of the views' mean | none: the paper's form
   taps: [-2, -1, 0, 1, 2]  # frame offsets the gate reads (future ones need bidirectional: offline)
-  base: kalman_rts     # a classical estimate fed in and gated with the views: kalman_rts (offline),
-                       #   kalman_forward (causal) | none
-  base_params:         # its parameter sets (baselines/kalman.py), one candidate each; the model starts at
-                       #   the first. Those the validation split chose for kalman_rts: on MPJPE and
-                       #   acceleration (both noise forms), on L1 under the paper's noise, on L1 under webcam
+  base: self_tuning    # a classical estimate fed in and gated with the views: self_tuning (offline: the
+                       #   self-tuning smoother, fitted to each window or motion) | kalman_rts (offline),
+                       #   kalman_forward (causal): the robust filter with base_params | none
+  base_params:         # the Kalman bases' parameter sets (baselines/kalman.py), one candidate each. Those
+                       #   the validation split chose for kalman_rts: on MPJPE and acceleration (both
+                       #   noise forms), on L1 under the paper's noise, on L1 under webcam
     - {q: 10.0, r: 0.02, gate: 5.0, norm_tolerance: 0.2}
     - {q: 100.0, r: 0.02, gate: 5.0, norm_tolerance: 0.2}
     - {q: 10.0, r: 0.005, gate: 3.0, norm_tolerance: 0.2}

@@ -247,6 +247,31 @@ def test_base_model_starts_at_the_rts_estimate_and_the_base_is_batched(rng):
     assert (out - second).abs().max() < 1e-6
 
 
+def test_a_model_on_the_self_tuning_base_starts_at_that_estimate_of_each_sequence(rng):
+    from motionrnn.baselines.self_tuning import self_tuning_smooth
+    from motionrnn.models.smoother import base_estimate
+
+    torch.manual_seed(0)
+    clean = tensor(random_quaternions(rng, (1, 1, 3))).expand(2, 40, 3, 4)
+    # two sequences of unlike noise: each one's estimate is fitted to its own
+    a = TQ.qnormalize(clean + torch.tensor([0.005, 0.05])[:, None, None, None] * torch.randn(2, 40, 3, 4))
+    b = TQ.qnormalize(clean + torch.tensor([0.005, 0.05])[:, None, None, None] * torch.randn(2, 40, 3, 4))
+    valid = torch.ones(2, 40, dtype=torch.bool)
+    valid[1, 10:15] = False
+    (batched,), _ = base_estimate(a, b, valid, valid, 25.0, "self_tuning", [])
+    for k in range(2):
+        alone, _ = self_tuning_smooth(a[k].numpy(), b[k].numpy(), valid[k].numpy(), valid[k].numpy(), 25.0)
+        assert np.allclose(batched[k].numpy(), alone, atol=1e-9)
+    with pytest.raises(ValueError, match="bidirectional"):
+        Smoother(joints=3, hidden_size=8, base="self_tuning", fps=25.0)
+    model = Smoother(joints=3, hidden_size=8, taps=(-1, 0, 1), bidirectional=True, base="self_tuning",
+                     base_params=[{"q": 10.0, "r": 0.01, "gate": 3.0}], fps=25.0).double()
+    assert model.bases == 1 and model.base_params == []  # the Kalman sets are not its
+    out, _ = model(a.double(), b.double(), valid, valid)
+    assert (out - batched.double()).abs().max() < 1e-2  # it starts at the self-tuning estimate
+    assert (out - TQ.qnormalize(a + b).double()).abs().max() > 1e-2  # which is not the views' mean
+
+
 def test_a_causal_model_on_the_forward_kalman_base_streams_in_chunks(rng):
     from motionrnn.baselines.kalman import kalman_forward
 

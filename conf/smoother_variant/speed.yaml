@@ -1,7 +1,7 @@
 # @package _global_
-# Row `speed`: the default without the random heading (the choice `default` adds).
+# Row `speed`: `heading` without the random heading.
 defaults:
-  - default
+  - heading
   - _self_
 smoother:
   augment:

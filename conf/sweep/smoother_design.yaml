@@ -15,7 +15,9 @@
 #   position_loss      + the joint-position loss term
 #   acceleration_loss  + the acceleration loss term
 #   mirror, speed      + left/right mirroring, + speed change
-#   default            + random heading: the `smoother:` section of conf/config.yaml
+#   heading            + random heading
+#   default            + the self-tuning smoother as base instead of the RTS smoother: the
+#                      `smoother:` section of conf/config.yaml
 # Learned variants only (no classical tuning); the report shows the view mean as reference. Run with:
 #   python -m motionrnn.pipeline.experiment -m +sweep=smoother_design trainer=sweep hydra/launcher=parallel [seed=0,1,2]
 #   python -m motionrnn.pipeline.stages.ablation --sweep smoother_design
@@ -30,4 +32,4 @@ experiment:
 hydra:
   sweeper:
     params:
-      smoother_variant: paper_form,residual,fresh_noise,noise_mix,features,gate,sign_invariant,bidirectional,taps,kalman_base,position_loss,acceleration_loss,mirror,speed,default
+      smoother_variant: paper_form,residual,fresh_noise,noise_mix,features,gate,sign_invariant,bidirectional,taps,kalman_base,position_loss,acceleration_loss,mirror,speed,heading,default

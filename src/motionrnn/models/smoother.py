@@ -9,14 +9,18 @@ import torch
 from torch import nn
 
 from motionrnn.baselines.kalman import KalmanStream, kalman_rts
+from motionrnn.baselines.self_tuning import self_tuning_smooth
 from motionrnn.geometry.torch_quaternion import qnormalize, sign_aligned_mean, sign_free_l1
 from motionrnn.models.network import RecurrentEncoderDecoder
 
 FUSIONS = ("none", "mean", "gate")
-# A classical estimate the model starts from: an input, and a candidate of the gate, once per
-# parameter set (e.g. one tuned for rotations and one for positions: the gate picks per joint).
-# kalman_rts (offline) smooths whole sequences; kalman_forward is causal and streams.
-BASES = ("none", "kalman_rts", "kalman_forward")
+# A classical estimate the model starts from: an input, and a candidate of the gate. A Kalman base
+# gives one per parameter set (e.g. one tuned for rotations and one for positions: the gate picks
+# per joint): kalman_rts (offline) smooths whole sequences, kalman_forward is causal and streams.
+# self_tuning (offline) gives one, its parameters estimated from the sequence itself.
+BASES = ("none", "kalman_rts", "kalman_forward", "self_tuning")
+KALMAN_BASES = ("kalman_rts", "kalman_forward")
+WHOLE_SEQUENCE_BASES = ("kalman_rts", "self_tuning")  # offline (bidirectional) models only
 # The causal default: view A and view B at this frame and at the previous one. The previous frames
 # let a causal model bridge a frame that is lost in both views without feeding back its output.
 CAUSAL_TAPS = (0, -1)
@@ -60,13 +64,16 @@ def stacked_base_params(sets: list[dict], columns: int) -> dict:
 @torch.no_grad()
 def base_estimate(view_a, view_b, valid_a, valid_b, fps: float, method: str, sets: list[dict],
                   stream: KalmanStream | None = None) -> tuple[list[torch.Tensor], KalmanStream | None]:
-    """A robust two-view Kalman estimate (baselines.kalman: ``method`` kalman_rts or kalman_forward)
-    of every sequence of a batch (B, T, J, 4) for each parameter set of ``sets``, run once over all
-    of them: the batch's sequences, once per set, become joints of one (T, S * B * J) problem.
-    kalman_forward continues ``stream`` (the previous chunk's, or a new one) and returns it, for
-    the next chunk."""
+    """Classical estimates of every sequence of a batch (B, T, J, 4), run once over all of them:
+    the batch's sequences become joints of one (T, B * J) problem. ``method`` kalman_rts or
+    kalman_forward (baselines.kalman): the robust two-view filter once per parameter set of
+    ``sets`` (the sets, too, become joints: (T, S * B * J)); kalman_forward continues ``stream``
+    (the previous chunk's, or a new one) and returns it, for the next chunk. self_tuning
+    (baselines.self_tuning, ``sets`` unused): one estimate, its parameters fitted per joint of
+    each sequence; only a joint with too few frames for any fit borrows from other columns (the
+    median r of the problem's joints)."""
     batch, time, joints = view_a.shape[:3]
-    repeats = len(sets)
+    repeats = 1 if method == "self_tuning" else len(sets)
 
     def as_columns(x):  # (B, T, J, ...) -> (T, S * B * J, ...)
         x = x.detach().double().cpu().numpy().swapaxes(0, 1).reshape((time, batch * joints) + x.shape[3:])
@@ -74,12 +81,15 @@ def base_estimate(view_a, view_b, valid_a, valid_b, fps: float, method: str, set
 
     a, b = as_columns(view_a), as_columns(view_b)
     masks = [np.tile(np.repeat(v.detach().cpu().numpy().T, joints, axis=1), (1, repeats)) for v in (valid_a, valid_b)]
-    params = stacked_base_params(sets, batch * joints)
-    if method == "kalman_rts":
-        out = kalman_rts(a, b, masks[0], masks[1], fps, **params)
+    if method == "self_tuning":
+        out, _ = self_tuning_smooth(a, b, masks[0], masks[1], fps)
+    elif method == "kalman_rts":
+        out = kalman_rts(a, b, masks[0], masks[1], fps, **stacked_base_params(sets, batch * joints))
     else:
         # a copy: a state passed twice must give the same result twice
-        stream = copy.deepcopy(stream) if stream is not None else KalmanStream(fps, **params)
+        if stream is None:
+            stream = KalmanStream(fps, **stacked_base_params(sets, batch * joints))
+        stream = copy.deepcopy(stream)
         out = stream.run(a, b, *masks)
     out = np.ascontiguousarray(out.reshape(time, repeats, batch, joints, 4).transpose(1, 2, 0, 3, 4))
     return [torch.as_tensor(x, dtype=view_a.dtype, device=view_a.device) for x in out], stream
@@ -110,11 +120,16 @@ class Smoother(nn.Module):
       correction can then remove what no average removes. The estimate takes the sign of the
       candidate it trusts most: a view's own sign, never one borrowed from a lost-tracking spike.
 
-    ``base``: classical estimates (the robust Kalman filter of both views, once per parameter set
-    of ``base_params``, at ``fps``: its RTS smoother of the whole sequence for an offline model,
-    the causal filter for a causal one) are fed as inputs and are more candidates of the gate,
-    which starts out trusting them alike: the model starts at their mean (the filter itself, for
-    one set) and learns where one set (less or more smoothing) does better than another.
+    ``base``: classical estimates at ``fps`` are fed as inputs and are more candidates of the
+    gate, which starts out trusting them alike: the model starts at their mean (the estimate
+    itself, for one) and learns where one (less or more smoothing) does better than another, and
+    what to correct. The robust Kalman filter of both views, once per parameter set of
+    ``base_params``: its RTS smoother of the whole sequence for an offline model
+    (``kalman_rts``), the causal filter for a causal one (``kalman_forward``). Or the self-tuning
+    smoother of the whole sequence (``self_tuning``, offline; ``base_params`` unused): one
+    estimate whose noise levels and bandwidth fit the sequence, at its own rate, where the Kalman
+    sets are those tuned on the training data. A training window is fitted alone, a motion at
+    inference as a whole.
 
     ``bidirectional`` reads whole windows both ways and may use future taps (offline only). The
     causal model (taps <= 0) runs online, one frame or chunk at a time: the returned state carries
@@ -131,14 +146,14 @@ class Smoother(nn.Module):
             raise ValueError(f"fusion must be one of {FUSIONS}, got {fusion!r}")
         if base not in BASES:
             raise ValueError(f"base must be one of {BASES}, got {base!r}")
-        if base == "kalman_rts" and not bidirectional:
-            raise ValueError("base 'kalman_rts' smooths whole sequences: only a bidirectional (offline) model may use it")
+        if base in WHOLE_SEQUENCE_BASES and not bidirectional:
+            raise ValueError(f"base {base!r} smooths whole sequences: only a bidirectional (offline) model may use it")
         if base != "none" and not (fps and fusion == "gate"):
             raise ValueError(f"base {base!r} needs a gate model (fusion: gate) and fps")
         if not isinstance(base_params, (list, tuple, type(None))) or not all(isinstance(p, dict) for p in base_params or []):
             raise ValueError(f"base_params must be a list of parameter sets (mappings), got {base_params!r}")
-        self.base_params = [dict(p) for p in base_params or []] if base != "none" else []
-        if base != "none" and not self.base_params:
+        self.base_params = [dict(p) for p in base_params or []] if base in KALMAN_BASES else []
+        if base in KALMAN_BASES and not self.base_params:
             raise ValueError(f"base {base!r} needs base_params: a list of its parameter sets")
         for params in self.base_params:
             if not {"q", "r", "gate"} <= set(params) <= set(BASE_KEYS):
@@ -154,8 +169,9 @@ class Smoother(nn.Module):
         self.use_masks, self.bidirectional = use_masks, bidirectional
         self.history = max(1, -min(taps))  # input frames a stream carries into its next chunk
         inputs = 8 * joints + (2 if use_masks else 0) + (5 * joints if features else 0)
-        inputs += 6 * joints * len(self.base_params)  # each base, and each view's distance from it
-        candidates = 2 * len(taps) + len(self.base_params)
+        self.bases = 1 if base == "self_tuning" else len(self.base_params)
+        inputs += 6 * joints * self.bases  # each base, and each view's distance from it
+        candidates = 2 * len(taps) + self.bases
         self.gate_size = candidates * joints if fusion == "gate" else 0
         self.net = RecurrentEncoderDecoder(inputs, 4 * joints + self.gate_size, hidden_size, num_layers, cell,
                                            bidirectional)
@@ -191,7 +207,7 @@ class Smoother(nn.Module):
         if self.features:
             parts.append(reliability_features(*inputs, previous).reshape(batch, time, -1))
         bases = []
-        if self.base_params:
+        if self.bases:
             bases, stream = base_estimate(*inputs, self.fps, self.base, self.base_params, stream)
         for base in bases:
             parts += [base.reshape(batch, time, -1), sign_free_l1(qnormalize(view_a), base),

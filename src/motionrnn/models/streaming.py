@@ -20,7 +20,7 @@ import torch
 from numba import njit
 
 from motionrnn.baselines.kalman import KalmanStream
-from motionrnn.models.smoother import Smoother, stacked_base_params
+from motionrnn.models.smoother import WHOLE_SEQUENCE_BASES, Smoother, stacked_base_params
 
 EPS = 1e-8      # the clamp of qnormalize
 MASKED = -1e4   # the logit of a candidate frame that a view does not hold (Smoother._gate)
@@ -211,7 +211,7 @@ class StreamingSmoother:
     contiguous rows), and the first layer's columns and the decoder's rows are permuted to match."""
 
     def __init__(self, model: Smoother):
-        if model.bidirectional or max(model.taps) > 0 or model.base == "kalman_rts":
+        if model.bidirectional or max(model.taps) > 0 or model.base in WHOLE_SEQUENCE_BASES:
             raise ValueError("a bidirectional smoother, or one with future taps or a whole-sequence base, "
                              "cannot run frame by frame")
         rnn = model.net.rnn

@@ -90,8 +90,8 @@ class Smoother:
     window: int = positive(minimum=3, strict=False)  # the acceleration loss needs 3 frames
     fusion: Literal["none", "mean", "gate"]  # models.smoother.FUSIONS (kept from importing torch models
     taps: list                               # into every stage's code deps; tests/test_config.py compares)
-    base: Literal["none", "kalman_rts", "kalman_forward"]  # models.smoother.BASES
-    base_params: list                        # of baselines.kalman.kalman_rts keyword arguments
+    base: Literal["none", "kalman_rts", "kalman_forward", "self_tuning"]  # models.smoother.BASES
+    base_params: list                        # of baselines.kalman.kalman_rts keyword arguments (Kalman bases)
     features: bool
     loss: Literal["l1", "sign_invariant"]    # models.losses.LOSSES
     position_weight: float = positive(strict=False)
