@@ -20,6 +20,7 @@ stages:
       - src/motionrnn/io/bvh.py
       - src/motionrnn/io/files.py
       - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/readers.py
       - src/motionrnn/io/store.py
       - src/motionrnn/kernels.py
       - src/motionrnn/motion.py
@@ -29,6 +30,7 @@ stages:
       - src/motionrnn/pipeline/stages/__init__.py
       - src/motionrnn/pipeline/stages/ingest.py
       - src/motionrnn/sections.py
+      - src/motionrnn/units.py
       # every configured dataset's folder (from params.yaml), so that a changed folder reruns
       # ingest: the extra datasets live under paths.raw; the smoother's and the predictor's folders
       # and dataset.test_root may lie anywhere (a repeated or nested dep is fine for DVC)
@@ -58,7 +60,11 @@ stages:
       - src/motionrnn/geometry/kinematics.py
       - src/motionrnn/geometry/quaternion.py
       - src/motionrnn/io/__init__.py
+      - src/motionrnn/io/asfamc.py
+      - src/motionrnn/io/bvh.py
       - src/motionrnn/io/files.py
+      - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/readers.py
       - src/motionrnn/io/store.py
       - src/motionrnn/kernels.py
       - src/motionrnn/motion.py
@@ -68,6 +74,7 @@ stages:
       - src/motionrnn/pipeline/stages/__init__.py
       - src/motionrnn/pipeline/stages/resample.py
       - src/motionrnn/sections.py
+      - src/motionrnn/units.py
       - data/ingested
     params:
       - resample
@@ -102,11 +109,9 @@ stages:
       - src/motionrnn/geometry/__init__.py
       - src/motionrnn/geometry/kinematics.py
       - src/motionrnn/geometry/quaternion.py
-      - src/motionrnn/io/__init__.py
-      - src/motionrnn/io/files.py
-      - src/motionrnn/io/store.py
-      - src/motionrnn/io/views.py
+      - src/motionrnn/io
       - src/motionrnn/kernels.py
+      - src/motionrnn/markdown.py
       - src/motionrnn/motion.py
       - src/motionrnn/pipeline/__init__.py
       - src/motionrnn/pipeline/config.py
@@ -114,6 +119,7 @@ stages:
       - src/motionrnn/pipeline/stages/__init__.py
       - src/motionrnn/pipeline/stages/synthesize_noise.py
       - src/motionrnn/sections.py
+      - src/motionrnn/units.py
       - data/resampled
     params:
       - seed
@@ -165,10 +171,7 @@ stages:
         - src/motionrnn/data/windows.py
         - src/motionrnn/errors.py
         - src/motionrnn/geometry
-        - src/motionrnn/io/__init__.py
-        - src/motionrnn/io/files.py
-        - src/motionrnn/io/store.py
-        - src/motionrnn/io/views.py
+        - src/motionrnn/io
         - src/motionrnn/kernels.py
         - src/motionrnn/models/__init__.py
         - src/motionrnn/models/losses.py
@@ -187,6 +190,7 @@ stages:
         - src/motionrnn/pipeline/tracking.py
         - src/motionrnn/pipeline/training.py
         - src/motionrnn/sections.py
+        - src/motionrnn/units.py
         - data/resampled
         - ${item.data}
       params:
@@ -224,10 +228,7 @@ stages:
       - src/motionrnn/data/windows.py
       - src/motionrnn/errors.py
       - src/motionrnn/geometry
-      - src/motionrnn/io/__init__.py
-      - src/motionrnn/io/files.py
-      - src/motionrnn/io/store.py
-      - src/motionrnn/io/views.py
+      - src/motionrnn/io
       - src/motionrnn/kernels.py
       - src/motionrnn/models/__init__.py
       - src/motionrnn/models/losses.py
@@ -248,6 +249,7 @@ stages:
       - src/motionrnn/pipeline/tracking.py
       - src/motionrnn/pipeline/training.py
       - src/motionrnn/sections.py
+      - src/motionrnn/units.py
       - data/resampled
       - data/splits
     params:
@@ -299,10 +301,7 @@ stages:
         - src/motionrnn/evaluation/metrics.py
         - src/motionrnn/faults.py
         - src/motionrnn/geometry
-        - src/motionrnn/io/__init__.py
-        - src/motionrnn/io/files.py
-        - src/motionrnn/io/store.py
-        - src/motionrnn/io/views.py
+        - src/motionrnn/io
         - src/motionrnn/kernels.py
         - src/motionrnn/models/__init__.py
         - src/motionrnn/models/losses.py
@@ -324,6 +323,7 @@ stages:
         - src/motionrnn/pipeline/tracking.py
         - src/motionrnn/pipeline/training.py
         - src/motionrnn/sections.py
+        - src/motionrnn/units.py
         - data/ingested
         - data/splits
       params:
@@ -358,9 +358,14 @@ stages:
       - src/motionrnn/evaluation/prediction_report.py
       - src/motionrnn/geometry
       - src/motionrnn/io/__init__.py
+      - src/motionrnn/io/asfamc.py
+      - src/motionrnn/io/bvh.py
       - src/motionrnn/io/files.py
+      - src/motionrnn/io/h36m.py
+      - src/motionrnn/io/readers.py
       - src/motionrnn/io/store.py
       - src/motionrnn/kernels.py
+      - src/motionrnn/markdown.py
       - src/motionrnn/models/__init__.py
       - src/motionrnn/models/losses.py
       - src/motionrnn/models/network.py
@@ -375,6 +380,7 @@ stages:
       - src/motionrnn/pipeline/stages/evaluate_predictor.py
       - src/motionrnn/pipeline/tracking.py
       - src/motionrnn/sections.py
+      - src/motionrnn/units.py
       - conf/reported/table3.csv
       - data/resampled
       - models/predictor   # one per folder of evaluation.predictors
@@ -407,6 +413,7 @@ stages:
     deps:
       - src/motionrnn/__init__.py
       - src/motionrnn/baselines
+      - src/motionrnn/checkpoints.py
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/dataset_config.py
       - src/motionrnn/data/noise.py
@@ -420,12 +427,10 @@ stages:
       - src/motionrnn/faults.py
       - src/motionrnn/geometry
       - src/motionrnn/inference.py
-      - src/motionrnn/io/__init__.py
-      - src/motionrnn/io/files.py
-      - src/motionrnn/io/store.py
-      - src/motionrnn/io/views.py
+      - src/motionrnn/io
       - src/motionrnn/kernels.py
       - src/motionrnn/learned.py
+      - src/motionrnn/markdown.py
       - src/motionrnn/models/__init__.py
       - src/motionrnn/models/losses.py
       - src/motionrnn/models/network.py
@@ -445,6 +450,7 @@ stages:
       - src/motionrnn/render.py
       - src/motionrnn/sections.py
       - src/motionrnn/sync.py
+      - src/motionrnn/units.py
       - data/resampled
       - data/noisy
       - models/smoother
@@ -489,6 +495,7 @@ stages:
     deps:
       - src/motionrnn/__init__.py
       - src/motionrnn/baselines
+      - src/motionrnn/checkpoints.py
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/capture.py
       - src/motionrnn/data/dataset_config.py
@@ -504,12 +511,10 @@ stages:
       - src/motionrnn/faults.py
       - src/motionrnn/geometry
       - src/motionrnn/inference.py
-      - src/motionrnn/io/__init__.py
-      - src/motionrnn/io/files.py
-      - src/motionrnn/io/store.py
-      - src/motionrnn/io/views.py
+      - src/motionrnn/io
       - src/motionrnn/kernels.py
       - src/motionrnn/learned.py
+      - src/motionrnn/markdown.py
       - src/motionrnn/models
       - src/motionrnn/motion.py
       - src/motionrnn/pipeline/__init__.py
@@ -522,6 +527,7 @@ stages:
       - src/motionrnn/render.py
       - src/motionrnn/sections.py
       - src/motionrnn/sync.py
+      - src/motionrnn/units.py
       - data/ingested
       - data/splits
       - models/smoother
@@ -566,6 +572,7 @@ stages:
     deps:
       - src/motionrnn/__init__.py
       - src/motionrnn/baselines
+      - src/motionrnn/checkpoints.py
       - src/motionrnn/data/__init__.py
       - src/motionrnn/data/augment.py
       - src/motionrnn/data/datamodules.py
@@ -587,12 +594,10 @@ stages:
       - src/motionrnn/faults.py
       - src/motionrnn/geometry
       - src/motionrnn/inference.py
-      - src/motionrnn/io/__init__.py
-      - src/motionrnn/io/files.py
-      - src/motionrnn/io/store.py
-      - src/motionrnn/io/views.py
+      - src/motionrnn/io
       - src/motionrnn/kernels.py
       - src/motionrnn/learned.py
+      - src/motionrnn/markdown.py
       - src/motionrnn/models/__init__.py
       - src/motionrnn/models/losses.py
       - src/motionrnn/models/network.py
@@ -618,6 +623,7 @@ stages:
       - src/motionrnn/render.py
       - src/motionrnn/sections.py
       - src/motionrnn/sync.py
+      - src/motionrnn/units.py
       - conf
       - data/resampled
       - data/splits
@@ -651,11 +657,9 @@ stages:
       - src/motionrnn/geometry/__init__.py
       - src/motionrnn/geometry/kinematics.py
       - src/motionrnn/geometry/quaternion.py
-      - src/motionrnn/io/__init__.py
-      - src/motionrnn/io/files.py
-      - src/motionrnn/io/store.py
-      - src/motionrnn/io/views.py
+      - src/motionrnn/io
       - src/motionrnn/kernels.py
+      - src/motionrnn/markdown.py
       - src/motionrnn/motion.py
       - src/motionrnn/pipeline/__init__.py
       - src/motionrnn/pipeline/config.py
@@ -665,6 +669,7 @@ stages:
       - src/motionrnn/pipeline/stages/report_index.py
       - src/motionrnn/render.py
       - src/motionrnn/sections.py
+      - src/motionrnn/units.py
       - reports/prediction/table.md
       - reports/smoothing/metrics.json
       - reports/smoothing/metrics_realistic.json

@@ -21,6 +21,7 @@ from motionrnn.data.noise import synthesize_set
 from motionrnn.data.resample import resample
 from motionrnn.evaluation.smoothing import CLASSICAL, FIXED, METRICS, choose_parameters, evaluate_set
 from motionrnn.io.bvh import read_bvh
+from motionrnn.markdown import table
 from motionrnn.motion import select_joints
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,9 +67,10 @@ def main() -> None:
         mean = lambda run, metric: float(np.mean([r[metric] for r in rows if r["method"] == run]))
         scores = {"view_mean": {k: mean("view_mean", k) for k in METRICS}}
         scores.update({n: {k: mean((n, str(chosen[k][n])), k) for k in METRICS} for n in METHODS})
-        text += [f"\n## {noise_name} noise\n\n| method | L1 | geodesic (deg) | MPJPE (mm) | accel error |\n|---|---|---|---|---|\n"]
-        text += [f"| {n} | {s['l1']:.3f} | {s['geodesic_deg']:.2f} | {s['mpjpe_mm']:.1f} | {s['accel_error']:.2f} |\n"
-                 for n, s in scores.items()]
+        text += [f"\n## {noise_name} noise\n\n",
+                 table(["method", "L1", "geodesic (deg)", "MPJPE (mm)", "accel error"],
+                       [[n, f"{s['l1']:.3f}", f"{s['geodesic_deg']:.2f}", f"{s['mpjpe_mm']:.1f}",
+                         f"{s['accel_error']:.2f}"] for n, s in scores.items()])]
         text += ["\nParameters (tuned on l1 / geodesic / MPJPE / accel):\n"]
         text += [f"- {n}: " + " / ".join(str(chosen[m][n]) for m in METRICS) + "\n" for n in METHODS]
         print("".join(text), flush=True)

@@ -83,13 +83,16 @@ def main() -> None:
              "processor": platform.processor() or platform.machine(), "torch": torch.__version__,
              "load_average_1min": [round(load_before, 2), round(load_after, 2)]}
     command = shlex.join(["python", "benchmarks/kernels.py", *sys.argv[1:]])
+    # Not at the top: importing the package pins this process's kernels, and main imports torch first.
+    from motionrnn.markdown import table_lines
+
+    table = table_lines(["kernels", "torch's CPU capability", "wall time (s)"],
+                        [[label, f"{facts['torch_capability'][mode]}", f"{facts['seconds'][mode]}"]
+                         for mode, label in (("pinned", "pinned (default)"), ("native", "native"))])
     lines = ["# Pinned CPU kernels: what they cost", "", f"Written by `{command}` "
              f"({time.strftime('%Y-%m-%d')}). The predictor (`cpu` profile model, one thread) trained "
              f"{args.steps} steps with the kernels pinned to AVX2 (`motionrnn/kernels.py`, the default) and with "
-             "`MOTIONRNN_NATIVE_KERNELS=1`, one after the other.", "",
-             "| kernels | torch's CPU capability | wall time (s) |", "|---|---|---|",
-             f"| pinned (default) | {facts['torch_capability']['pinned']} | {facts['seconds']['pinned']} |",
-             f"| native | {facts['torch_capability']['native']} | {facts['seconds']['native']} |", "",
+             "`MOTIONRNN_NATIVE_KERNELS=1`, one after the other.", "", *table, "",
              f"Weights equal: {'yes, every tensor' if equal else f'no (largest difference {largest:.3g})'}. Host: "
              f"AVX2 {'yes' if facts['avx2'] else 'no'}, AVX-512 {', '.join(facts['avx512']) or 'none'}; "
              f"torch {facts['torch']}. The machine's load average (1 min) before and after: "

@@ -25,6 +25,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from motionrnn.markdown import table_lines
 from motionrnn.pipeline.config import load_settings
 from motionrnn.pipeline.evaluate_rates import evaluate_rates
 
@@ -51,8 +52,8 @@ def main() -> None:
              "smoother (relative difference of the means and the 95% bootstrap interval of the paired difference).", ""]
     rows = []
     for form in ("paper", "realistic"):
-        lines += [f"## {form} noise", "", "| cell | metric | self-tuning | learned, 25 fps | learned, 60 fps | 60 fps vs self-tuning |",
-                  "|---|---|---|---|---|---|"]
+        lines += [f"## {form} noise", ""]
+        cells = []
         for key, facts in native.items():
             if cell not in facts["forms"][form]["methods"]:
                 continue
@@ -62,8 +63,10 @@ def main() -> None:
                 values = (ours["methods"]["self_tuning"][metric], theirs["methods"][cell][metric], ours["methods"][cell][metric])
                 rows.append({"cell": key, "noise": form, "metric": metric, "self_tuning": values[0],
                              "learned_25": values[1], "learned_60": values[2], "versus": versus})
-                lines.append(f"| {key} | {label} | {values[0]:.3g} | {values[1]:.3g} | {values[2]:.3g} | "
-                             f"{versus['relative']:+.1%} [{versus['low']:+.3g}, {versus['high']:+.3g}] |")
+                cells.append([key, label, f"{values[0]:.3g}", f"{values[1]:.3g}", f"{values[2]:.3g}",
+                              f"{versus['relative']:+.1%} [{versus['low']:+.3g}, {versus['high']:+.3g}]"])
+        lines += table_lines(["cell", "metric", "self-tuning", "learned, 25 fps", "learned, 60 fps",
+                              "60 fps vs self-tuning"], cells)
         lines.append("")
     lines.append(f"Computed in {seconds:.0f} s.")
     if args.output:

@@ -51,8 +51,10 @@ from motionrnn.baselines.self_tuning import ONLINE_FIT_SECONDS, SelfTuningStream
 from motionrnn.data.capture import at_rate  # noqa: E402
 from motionrnn.evaluation import rates  # noqa: E402
 from motionrnn.evaluation.smoothing import METRICS, defined_mean, summarize  # noqa: E402
+from motionrnn.faults import usable_cells  # noqa: E402
 from motionrnn.evaluation.statistics import paired_comparison  # noqa: E402
 from motionrnn.io.store import load_store  # noqa: E402
+from motionrnn.markdown import table_lines  # noqa: E402
 from motionrnn.motion import Motion  # noqa: E402
 from motionrnn.pipeline.config import load_settings  # noqa: E402
 from motionrnn.pipeline.evaluate_rates import LABELS, SHOWN, split_names, within  # noqa: E402
@@ -83,7 +85,7 @@ def lag_name(lag: int) -> str:
 def fixed_lag(lag: int) -> rates.Method:
     """The self-tuning smoother, online with ``lag`` frames of latency (0: the causal filter)."""
     def run(a, b, present_a, present_b, fps, skeleton):  # the recordings screened as the offline row's
-        return self_tuning_smooth(a, b, *rates.usable_flags(a, b, present_a, present_b), fps, online=True, lag=lag)[0]
+        return self_tuning_smooth(a, b, *usable_cells(a, b, present_a, present_b), fps, online=True, lag=lag)[0]
     return run
 
 
@@ -344,10 +346,7 @@ def report(facts: dict) -> str:
         lines += [f"## {'The paper' if form == 'paper' else 'Realistic'} noise", ""]
         for key, cell in cells:
             f = cell["forms"][form]
-            lines += [f"### {key}: {cell['test_motions']} test motions ({cell['test_frames']} frames), "
-                      f"{cell['validation_motions']} validation", "",
-                      "| method | latency | " + " | ".join(LABELS[m] for m in SHOWN) + " |",
-                      "|---|---|" + "---|" * len(SHOWN)]
+            rows = []
             for method, values in f["methods"].items():
                 if method.startswith("lag "):
                     lag = int(method.split()[1])
@@ -355,7 +354,10 @@ def report(facts: dict) -> str:
                 else:
                     latency = {OFFLINE: "whole file", ONE_EURO: "0 (causal)", ONE_EURO_PER_METRIC: "0 (causal)",
                                LEARNED: "0 at its rate (see above)"}[method]
-                lines.append(f"| {method} | {latency} | " + " | ".join(f"{values[m]:.4g}" for m in SHOWN) + " |")
+                rows.append([method, latency, *(f"{values[m]:.4g}" for m in SHOWN)])
+            lines += [f"### {key}: {cell['test_motions']} test motions ({cell['test_frames']} frames), "
+                      f"{cell['validation_motions']} validation", "",
+                      *table_lines(["method", "latency", *(LABELS[m] for m in SHOWN)], rows)]
             oe = f["one_euro"]
             lines += ["", f"One Euro (min_cutoff Hz, beta) chosen on the validation motions for each metric ({ONE_EURO}: "
                       f"the {LABELS[TUNED_BY]} choice for all three): " + "; ".join(
@@ -365,10 +367,9 @@ def report(facts: dict) -> str:
             lines += ["Each lag against each rival: relative difference of the means, (lag - rival) / rival, and the 95 % "
                       "bootstrap interval of the paired mean difference as a share of the rival's mean over all the test motions "
                       "(it can pass -100 % where a few motions carry most of the rival's error):", "",
-                      "| lag | rival | " + " | ".join(LABELS[m] for m in SHOWN) + " |", "|---|---|" + "---|" * len(SHOWN)]
-            for name, comps in f["comparisons"].items():
-                for rival in rivals:
-                    lines.append(f"| {name} | {rival} | " + " | ".join(_percent(comps[rival][m]) for m in SHOWN) + " |")
+                      *table_lines(["lag", "rival", *(LABELS[m] for m in SHOWN)],
+                                   [[name, rival, *(_percent(comps[rival][m]) for m in SHOWN)]
+                                    for name, comps in f["comparisons"].items() for rival in rivals])]
             lines.append("")
     if facts["cost"]:
         c = facts["cost"]
@@ -380,15 +381,16 @@ def report(facts: dict) -> str:
                      if c["rows"][0]["fit_frame"] is not None else
                      f"The recording is shorter than {ONLINE_FIT_SECONDS:g} s: the parameters are fitted at finish, "
                      "which returns every frame.") + " The last column: the stream's frames against "
-                  "`self_tuning_smooth(online=True, lag=lag)` on the whole recording.", "",
-                  "| lag | µs per frame (all, fit included) | µs per push after the fit (median / 99th pct.) | fit push (ms) | finish (ms) | max. difference from the batch call |",
-                  "|---|---|---|---|---|---|"]
+                  "`self_tuning_smooth(online=True, lag=lag)` on the whole recording.", ""]
+        rows = []
         for r in c["rows"]:
             after = (f"{r['us_per_push_after_fit_median']:.0f} / {r['us_per_push_after_fit_p99']:.0f}"
                      if r["us_per_push_after_fit_median"] is not None else "n/a")
             fit = "n/a" if r["fit_push_ms"] is None else f"{r['fit_push_ms']:.1f}"
-            lines.append(f"| {r['lag']} | {r['us_per_frame']:.0f} | {after} | {fit} | {r['finish_ms']:.2f} | "
-                         f"{r['max_abs_difference_from_batch']:.1e} |")
+            rows.append([str(r["lag"]), f"{r['us_per_frame']:.0f}", after, fit, f"{r['finish_ms']:.2f}",
+                         f"{r['max_abs_difference_from_batch']:.1e}"])
+        lines += table_lines(["lag", "µs per frame (all, fit included)", "µs per push after the fit (median / 99th pct.)",
+                              "fit push (ms)", "finish (ms)", "max. difference from the batch call"], rows)
         lines.append("")
     lines += ["Every number above and the per-motion rows: the JSON beside this file.", ""]
     return "\n".join(lines)

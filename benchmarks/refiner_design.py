@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from motionrnn.markdown import table_lines
+
 ROOT = Path(__file__).resolve().parents[1]
 JUDGED = (("geodesic_deg", "geodesic"), ("mpjpe_mm", "MPJPE"), ("accel_error", "accel."))
 # Each variant differs from the base design (hidden 48, dilations 1-8: 31 frames, no context)
@@ -43,21 +45,19 @@ def change(values: dict | None, base: dict, metric: str) -> str:
 
 
 def report(results: dict[str, dict], seconds: float) -> str:
-    lines = ["# The refiner's design choices", "", __doc__.split("\n\n")[0].replace("\n", " "), "",
-             "| variant | validation loss | scale per rate | training s |", "|---|---|---|---|"]
+    lines = ["# The refiner's design choices", "", __doc__.split("\n\n")[0].replace("\n", " "), ""]
+    rows = []
     for name, r in results.items():
         c = r["calibration"]
         scales = ", ".join(f"{f:g}: {s:g}" for f, s in zip(c["fps"], c["scale"]))
-        lines.append(f"| {name} | {r['best_val_loss']:.4f} | {scales} | {r['wall_s']:.0f} |")
-    lines += ["", "Per validation cell, relative to the self-tuning base (calibrated scale; full correction):", "",
-              "| variant | cell | scale | " + " | ".join(label for _, label in JUDGED) + " | "
-              + " | ".join(f"{label} at 1" for _, label in JUDGED) + " |",
-              "|---|---|---|" + "---|" * (2 * len(JUDGED))]
-    for name, r in results.items():
-        for cell, v in r["calibration"]["cells"].items():
-            lines.append(f"| {name} | {cell} | {v['scale']:g} | "
-                         + " | ".join(change(v["refined"], v["base"], m) for m, _ in JUDGED) + " | "
-                         + " | ".join(change(v["unscaled"], v["base"], m) for m, _ in JUDGED) + " |")
+        rows.append([name, f"{r['best_val_loss']:.4f}", scales, f"{r['wall_s']:.0f}"])
+    lines += table_lines(["variant", "validation loss", "scale per rate", "training s"], rows)
+    lines += ["", "Per validation cell, relative to the self-tuning base (calibrated scale; full correction):", ""]
+    rows = [[name, cell, f"{v['scale']:g}", *(change(v["refined"], v["base"], m) for m, _ in JUDGED),
+             *(change(v["unscaled"], v["base"], m) for m, _ in JUDGED)]
+            for name, r in results.items() for cell, v in r["calibration"]["cells"].items()]
+    lines += table_lines(["variant", "cell", "scale", *(label for _, label in JUDGED),
+                          *(f"{label} at 1" for _, label in JUDGED)], rows)
     lines += ["", f"Computed in {seconds:.0f} s.", ""]
     return "\n".join(lines)
 

@@ -31,6 +31,7 @@ from scipy.signal import savgol_filter
 from motionrnn.data.resample import resample
 from motionrnn.inference import body_size, smooth_positions
 from motionrnn.io.readers import read_motion
+from motionrnn.markdown import table_lines
 
 ROOT = Path(__file__).resolve().parents[1]
 RAW = ROOT / "data" / "raw"
@@ -122,16 +123,16 @@ def write_report(output: Path, rows: list[dict], seconds: float) -> None:
     output.with_suffix(".json").write_text(json.dumps({"rows": rows, "seconds": round(seconds, 1)}, indent=1) + "\n")
     about, method = __doc__.split("\n\n")[:2]
     head = ["skeleton", "fps", "noise"] + [f"{k} ({' / '.join(METHODS)})" for k in ("root error mm", "accel. mm/frame²")]
-    lines = ["# The root's trajectory under position noise", "", about, "", method, "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    worse = 0
+    lines = ["# The root's trajectory under position noise", "", about, "", method, ""]
+    worse, body = 0, []
     for row in rows:
         cells = []
         for key in ("root_mm", "accel"):
             values = [row[m][key] for m in METHODS]
             worse += values[2] > min(values[:2])
             cells.append(" / ".join(f"**{v:.3g}**" if v == min(values) else f"{v:.3g}" for v in values))
-        lines.append(f"| {row['skeleton']} | {row['fps']:g} | {row['noise']} | " + " | ".join(cells) + " |")
+        body.append([row["skeleton"], f"{row['fps']:g}", row["noise"], *cells])
+    lines += table_lines(head, body)
     lines += ["", f"Bold: the lowest of the three. Cells where the self-tuning smoother is above the better of the "
                   f"other two: {worse} of {2 * len(rows)}. Computed in {seconds:.0f} s."]
     output.write_text("\n".join(lines) + "\n")

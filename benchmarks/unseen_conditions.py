@@ -30,6 +30,7 @@ from motionrnn.data.resample import resample
 from motionrnn.evaluation.rates import three_line
 from motionrnn.inference import smooth_motions_classical, synthetic_recording
 from motionrnn.io.readers import read_motion
+from motionrnn.markdown import table_lines
 from motionrnn.scoring import score
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -109,16 +110,16 @@ def write_report(output: Path, rows: list[dict], seconds: float) -> None:
     head = ["skeleton", "fps", "noise", "views"] + [f"{m} (self-tuning / three-line)" for m in
                                                        ("geodesic deg", "MPJPE mm", "accel. mm/frame²")]
     about, method = __doc__.split("\n\n")[:2]
-    lines = ["# `motionrnn smooth` under unseen conditions", "", about, "", method, "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    worse = 0
+    lines = ["# `motionrnn smooth` under unseen conditions", "", about, "", method, ""]
+    worse, body = 0, []
     for row in rows:
         cells = []
         for m in METRICS:
             ours, line = row["self-tuning"][m], row["three-line"][m]
             worse += ours > line
             cells.append(f"{'**' if ours <= line else ''}{ours:.3g}{'**' if ours <= line else ''} / {line:.3g}")
-        lines.append(f"| {row['skeleton']} | {row['fps']:g} | {row['noise']} | {row['views']} | " + " | ".join(cells) + " |")
+        body.append([row["skeleton"], f"{row['fps']:g}", row["noise"], f"{row['views']}", *cells])
+    lines += table_lines(head, body)
     lines += ["", (f"Bold: the self-tuning smoother at or below the three-line filter. Cells where it is above: "
                    f"{worse} of {len(rows) * len(METRICS)}. Computed in {seconds:.0f} s.")]
     output.write_text("\n".join(lines) + "\n")

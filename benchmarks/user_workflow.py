@@ -25,6 +25,7 @@ from classical_baselines import noise_configs  # benchmarks/: the paper's and th
 from motionrnn.inference import smooth_motions_classical, synthetic_recording
 from motionrnn.learned import load_checkpoint, smooth_motions
 from motionrnn.io.readers import read_motion
+from motionrnn.markdown import table
 from motionrnn.scoring import score
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,11 +64,12 @@ def main() -> None:
     text = [f"# `motionrnn smooth` on the {len(names)} test performances of {args.dataset} ({frames} frames at the "
             f"files' rate), {args.noise} noise\n\n", __doc__.split("\n\n")[1].replace("\n", " ").split(" Run by hand")[0] + "\n"]
     for part, title in (("all", "every joint of the file"), ("model", f"the model's {len(offline.joint_names)} joints")):
-        text += [f"\n## {title}\n\n| method | L1 (Eq. 1) | geodesic (deg) | MPJPE (mm) | acceleration error (mm/frame²) |\n",
-                 "|---|---|---|---|---|\n"]
+        rows = []
         for run in runs:
             means = [np.mean([s[m] for s in scores[(run, part)]]) for m in METRICS]
-            text.append(f"| {run} | {means[0]:.3f} | {means[1]:.2f} | {means[2]:.2f} | {means[3]:.2f} |\n")
+            rows.append([run, f"{means[0]:.3f}", f"{means[1]:.2f}", f"{means[2]:.2f}", f"{means[3]:.2f}"])
+        text += [f"\n## {title}\n\n", table(["method", "L1 (Eq. 1)", "geodesic (deg)", "MPJPE (mm)",
+                                               "acceleration error (mm/frame²)"], rows)]
     print("".join(text))
     if args.output:
         args.output.write_text("".join(text) + "\nWritten by `python benchmarks/user_workflow.py`.\n")

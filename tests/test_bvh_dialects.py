@@ -335,3 +335,34 @@ def test_embedding_back_keeps_translations(tmp_path):
     motion = read_bvh(path)
     back = embed_joints(motion, select_joints(motion, ["root", "b"]))
     assert np.array_equal(back.translations, motion.translations)
+
+
+def _broken(tmp_path, edit) -> tuple[str, int]:
+    """A valid take with one ``edit`` (lines -> lines, and the 1-based line the error is on)."""
+    lines = bvh_text(tree([(None, ["root", "a", "b"])]), POS + rot("ZYX"), frames=5).splitlines()
+    lines, line = edit(lines)
+    path = tmp_path / "take.bvh"
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(DataFormatError) as info:
+        read_bvh(path)
+    return str(info.value), line
+
+
+def test_a_missing_motion_line_a_nameless_joint_and_a_missing_frame_time_are_named_on_their_line(tmp_path):
+    def no_motion(lines):
+        k = lines.index("MOTION")
+        return lines[:k] + lines[k + 1:], k + 1  # 'Frames:' moves up to MOTION's line
+
+    def nameless(lines):
+        k = next(i for i, line in enumerate(lines) if line.strip().startswith("JOINT"))
+        return lines[:k] + [lines[k].split("JOINT")[0] + "JOINT"] + lines[k + 1:], k + 1
+
+    def no_frame_time(lines):
+        k = next(i for i, line in enumerate(lines) if line.startswith("Frame Time"))
+        return lines[:k] + lines[k + 1:], k + 1  # the first row moves up to its line
+
+    for edit, says in ((no_motion, "'Frames:' with no MOTION line before it"), (nameless, "expected the name of the JOINT on this line"),
+                       (no_frame_time, "no 'Frame Time: <seconds>' line after 'Frames:'")):
+        message, line = _broken(tmp_path, edit)
+        assert says in message and f"take.bvh:{line}:" in message, message
+        assert len(message) < 200  # no frame row quoted whole

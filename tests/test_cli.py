@@ -103,6 +103,49 @@ def test_the_systems_refusals_and_ctrl_c_are_one_line(chain_motion, tmp_path, mo
         assert stop.value.code == status and err.strip().splitlines()[-1] == said, err
 
 
+SIGTERM_MIDWAY = """
+import os, signal, sys
+import motionrnn.io.bvh as bvh
+from motionrnn.cli import main
+write = bvh.write_bvh
+def killed_midway(motion, path, *args, **kwargs):
+    write(motion, path, *args, **kwargs)  # the temporary file is written, not yet in place
+    os.kill(os.getpid(), signal.SIGTERM)
+bvh.write_bvh = killed_midway
+main(sys.argv[1:])
+"""
+
+
+def test_sigterm_while_writing_leaves_no_temporary_file_and_the_old_output_intact(chain_motion, tmp_path):
+    write_bvh(chain_motion, tmp_path / "a.bvh")
+    (tmp_path / "out.bvh").write_text("the previous output\n")
+    done = subprocess.run([sys.executable, "-c", SIGTERM_MIDWAY, "smooth", str(tmp_path / "a.bvh"), "-o",
+                           str(tmp_path / "out.bvh")], capture_output=True, text=True)
+    assert done.returncode == 143 and done.stderr.strip().endswith("motionrnn: terminated"), done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bvh", "out.bvh"]  # no hidden .out.bvh.*.tmp.bvh
+    assert (tmp_path / "out.bvh").read_text() == "the previous output\n"
+
+
+def test_extreme_values_leave_no_numpy_warnings_on_the_terminal(chain_motion, tmp_path):
+    root = chain_motion.root_positions.copy()
+    root[20] = 1e300  # one frame of a tracker gone mad
+    write_bvh(chain_motion, tmp_path / "a.bvh")
+    write_bvh(chain_motion.with_frames(chain_motion.rotations, root, chain_motion.fps), tmp_path / "b.bvh")
+    done = motionrnn("smooth", str(tmp_path / "a.bvh"), str(tmp_path / "b.bvh"), "-o", str(tmp_path / "out.bvh"))
+    assert done.returncode == 0 and "RuntimeWarning" not in done.stderr and "np." not in done.stderr, done.stderr
+
+
+def test_the_cli_gives_back_the_callers_sigterm_handler(chain_motion, tmp_path):
+    import signal
+
+    from motionrnn.cli import main
+
+    write_bvh(chain_motion, tmp_path / "a.bvh")
+    before = signal.getsignal(signal.SIGTERM)
+    main(["inspect", str(tmp_path / "a.bvh")])
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
 def test_score_names_the_rates_and_prints_json_without_nan(chain_motion, tmp_path):
     import json
 
@@ -167,3 +210,22 @@ def test_a_report_that_cannot_be_written_leaves_no_smoothed_file_and_an_old_one_
         assert stop.value.code == 1 and "No space left on device" in capsys.readouterr().err
         assert (out.read_text() if out.exists() else None) == before and not report.exists()
         assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["a.bvh"] + (["out.bvh"] if before else []))
+
+
+NO_TORCH = """
+import sys
+from motionrnn.cli import main
+try:
+    main(sys.argv[1:])
+except SystemExit as stop:
+    print(stop.code, "torch" in sys.modules)
+"""
+
+
+def test_a_missing_model_is_said_before_torch_is_loaded(chain_motion, tmp_path):
+    write_bvh(chain_motion, tmp_path / "a.bvh")
+    for args in (["smooth", str(tmp_path / "a.bvh"), "--learned", "--checkpoint", str(tmp_path / "none.ckpt")],
+                 ["predict", str(tmp_path / "a.bvh"), "--frames", "3", "--checkpoint", str(tmp_path / "none.ckpt")]):
+        done = subprocess.run([sys.executable, "-c", NO_TORCH, *args, "-o", str(tmp_path / "out.bvh")],
+                              capture_output=True, text=True)
+        assert done.stdout.split() == ["2", "False"] and "no such checkpoint" in done.stderr, (done.stdout, done.stderr)

@@ -318,3 +318,24 @@ def test_a_recording_that_started_earlier_is_aligned_and_the_offset_reported(tmp
         main(["smooth", str(paths["a"]), "-o", str(tmp_path / "bad.bvh"), "--offset", "3"])
     assert "--offset pairs two recordings" in capsys.readouterr().err
     assert not (tmp_path / "bad.bvh").exists()
+
+
+def test_a_long_slow_view_b_is_resampled_only_where_it_can_pair_with_a_short_fast_view_a(chain_motion, monkeypatch):
+    import motionrnn.inference as inference
+    from motionrnn.data.resample import resample
+
+    fast = resample(chain_motion, 1000.0).take(slice(0, 3))  # 3 ms of A
+    slow = chain_motion.with_frames(np.tile(chain_motion.rotations, (10, 1, 1)),
+                                    np.tile(chain_motion.root_positions, (10, 1)), 1.0)  # 400 s of B
+    resampled = []
+
+    def recording(motion, fps):
+        resampled.append(motion.num_frames)
+        return resample(motion, fps)
+
+    monkeypatch.setattr(inference, "resample", recording)
+    a, b, _ = inference.paired_views(fast, slow, offset=0)
+    assert a.num_frames == b.num_frames == 3
+    assert resampled == [3]  # B's first 3 s (A's 3 ms and the 2-frame margin), not its 400 s: 400,000 frames at 1 kHz
+    a, b, _ = inference.paired_views(fast, slow)  # the offset searched: B's first MAX_OFFSET_SECONDS too
+    assert resampled[-1] <= inference.MAX_OFFSET_SECONDS + 3 and b.num_frames == 3

@@ -12,7 +12,7 @@ LAYERS = [
     ("errors", "sections", "kernels"),
     ("geometry",),
     ("motion",),
-    ("io", "baselines", "sync", "faults"),
+    ("io", "baselines", "sync", "faults", "markdown", "units", "checkpoints"),
     ("data", "models"),
     ("evaluation", "render"),
     ("inference", "scoring"),

@@ -98,3 +98,44 @@ def test_a_stall_is_said_once_and_the_stream_goes_on():
     os.close(read)
     assert lines == [("one", True), ("two", True), ("three", False)]
     assert len(stalls) == 1 and stalls[0] == pytest.approx(0.1)
+
+
+def _two_views(recording, tmp_path, rng):
+    """View B: another noisy recording of the take (its own noise, same hierarchy), as a file; and
+    the stream that interleaves the two files' rows."""
+    from motionrnn.io.bvh import read_bvh
+
+    a = read_bvh(recording)
+    b = a.with_frames(qnormalize(a.rotations + rng.normal(0, 0.02, a.rotations.shape)),
+                      a.root_positions + rng.normal(0, 0.01, a.root_positions.shape), a.fps)
+    write_bvh(b, tmp_path / "take_b.bvh")
+    lines_a, lines_b = recording.read_text().splitlines(), (tmp_path / "take_b.bvh").read_text().splitlines()
+    start = lines_a.index("MOTION") + 3
+    rows = [row for pair in zip(lines_a[start:], lines_b[start:]) for row in pair]
+    return tmp_path / "take_b.bvh", "\n".join(lines_a[:start] + rows) + "\n"
+
+
+@pytest.mark.parametrize("lag", [0, 3])
+def test_two_interleaved_views_are_fused_into_the_rows_the_file_path_writes(recording, tmp_path, rng, lag):
+    view_b, stream = _two_views(recording, tmp_path, rng)
+    done = cli("smooth", str(recording), str(view_b), "--online", "--lag", str(lag), "--offset", "0",
+               "-o", str(tmp_path / "file.bvh"))
+    assert done.returncode == 0, done.stderr
+    live = cli("live", "--views", "2", "--lag", str(lag), stdin=stream)
+    assert live.returncode == 0, live.stderr
+    assert live.stdout == (tmp_path / "file.bvh").read_text()
+    alone = cli("live", "--lag", str(lag), stdin=recording.read_text())
+    assert alone.stdout != live.stdout  # view B counts
+
+
+def test_a_bad_row_of_view_b_is_its_lost_frame_and_a_half_frame_at_the_end_is_dropped(recording, tmp_path, rng):
+    _, stream = _two_views(recording, tmp_path, rng)
+    lines = stream.splitlines()
+    start = lines.index("MOTION") + 3
+    row = lines[start + 2 * 200 + 1].split()
+    lines[start + 2 * 200 + 1] = " ".join(["abc", *row[1:]])  # view B's row of frame 200
+    live = cli("live", "--views", "2", stdin="\n".join(lines[:-1]) + "\n")  # the last frame: A's row alone
+    assert live.returncode == 0, live.stderr
+    assert f"line {start + 2 * 200 + 2} (view B): a value that is not a number: taken as a lost frame" in live.stderr
+    assert "ended between view A's and view B's rows" in live.stderr
+    assert "239 frames smoothed" in live.stderr

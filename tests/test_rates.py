@@ -99,3 +99,49 @@ def test_the_bias_floor_recordings_carry_the_same_bias_and_nothing_else(chain_mo
         assert np.abs(rest).max() < 0.002
     floor = rates.views_mean(biased[0].rotations, biased[1].rotations, True, True, 30.0, chain_motion.skeleton)
     assert floor.shape == truth.shape
+
+
+def test_the_shared_fits_give_the_self_tuning_row_and_fit_each_recording_once(chain_motion, monkeypatch):
+    truth = chain_motion.rotations
+    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=0.02, imprecision_std=0.0, p=0.0,
+                        renormalize=True)
+    data = rates.recordings(["chain"], [truth], noise, seed=1)
+    skeletons = {"chain": chain_motion.skeleton}
+    alone, = rates.score(data, rates.self_tuning, 30.0, skeletons, 1.0, "self_tuning")
+    calls = []
+    fit = rates.self_tuning_smooth
+    monkeypatch.setattr(rates, "self_tuning_smooth", lambda *a, **k: calls.append(1) or fit(*a, **k))
+    fits = rates.Fits()
+    shared, = rates.score(data, fits.self_tuning, 30.0, skeletons, 1.0, "self_tuning")
+    (usable_a, usable_b), base, _ = fits(*data.views[0], *data.present[0], 30.0)
+    assert shared == alone and len(calls) == 1  # the second use is the first's fit
+    assert usable_a.shape == truth.shape[:2] and usable_b.shape == truth.shape[:2]
+    fits.clear()
+    fits(*data.views[0], *data.present[0], 30.0)
+    assert len(calls) == 2
+
+
+def test_the_refiner_at_scale_0_is_the_self_tuning_row_and_its_limits_are_rendered(chain_motion):
+    import types
+
+    from motionrnn.models.refiner import Refiner
+    from motionrnn.pipeline.evaluate_rates import refiner_limits, refiner_method
+
+    truth = chain_motion.rotations
+    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=0.02, imprecision_std=0.0, p=0.0,
+                        renormalize=True)
+    data = rates.recordings(["chain"], [truth], noise, seed=1)
+    skeletons = {"chain": chain_motion.skeleton}
+    cells = {"chain @ 30 fps, noise 0": {"fps": 30.0, "scale": 0.0,
+                                         "base": {"geodesic_deg": 1.0, "mpjpe_mm": 2.0, "accel_error": 3.0},
+                                         "unscaled": {"geodesic_deg": 0.9, "mpjpe_mm": 2.0, "accel_error": 3.3}}}
+    calibration = {"fps": [30.0], "scale": [0.0], "cells": cells}
+    refined = types.SimpleNamespace(model=Refiner(), calibration=calibration, scale_at=lambda fps: (0.0, 30.0))
+    fits = rates.Fits()
+    base, = rates.score(data, fits.self_tuning, 30.0, skeletons, 1.0, "self_tuning")
+    refined_row, = rates.score(data, refiner_method(refined, fits), 30.0, skeletons, 1.0, "self_tuning")
+    assert refined_row == base
+    text = refiner_limits({"refiner": calibration})
+    assert "| chain @ 30 fps, noise 0 | 0 | -10.0% | +0.0% | +10.0% |" in text
+    assert "lowers the geodesic error in 1 of 1 cells" in text and "acceleration error in 0" in text
+    assert "kept at no rate" in text

@@ -38,7 +38,7 @@ def test_expmap_is_scipys_rotation_vector():
 
 def test_an_untrained_refiner_returns_its_base_and_scale_zero_returns_it_exactly(rng):
     clean, (a, b) = views(rng)
-    inputs, base, _ = prepared(a, b, 30.0, [-1, 0, 1, 1])
+    inputs, base = prepared(a, b, 30.0, [-1, 0, 1, 1])
     model = Refiner(hidden=8)
     np.testing.assert_allclose(refine(model, inputs, base), base, atol=1e-6)
     assert np.array_equal(refine(model, inputs, base, scale=0.0), base)
@@ -77,7 +77,7 @@ def test_the_inputs_hold_each_views_residual_in_the_bases_frame(rng):
 def _example(rng, name, fps):
     clean, (a, b) = views(rng, frames=60, joints=3, noise=0.02)
     skeleton = Skeleton(["r", "s", "h"], [-1, 0, 1], [[0, 0, 0], [0, 1.0, 0], [0, 1.0, 0]])
-    inputs, base, _ = prepared(a, b, fps, skeleton.parents)
+    inputs, base = prepared(a, b, fps, skeleton.parents)
     return Example(name, "toy", fps, inputs, base.astype(np.float32), clean.astype(np.float32), skeleton, 1000.0)
 
 

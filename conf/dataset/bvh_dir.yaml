@@ -14,7 +14,8 @@ split:                 # needs at least 3 motions; seed fixes the split independ
   validation: 0.1
   test: 0.1
   seed: 0
-unit_mm: 10.0          # millimetres per length unit of the files (cm: 10, inches: 25.4, m: 1000)
+unit_mm: auto          # millimetres per length unit of the files (cm: 10, inches: 25.4, m: 1000); auto: told
+                       # from the skeleton (a person is 1-2.5 m across at rest), centimetres if it looks human in no unit
 on_bad_file: skip      # unreadable files are listed in reports/data/summary.json
 min_frames: 2          # shortest motion kept (frames at resample.fps, over resample.min_frames: 60):
                        # 2 drops no take of 10 frames or more at any rate up to 120 fps (10 frames at

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import signal
 import sys
+import threading
+import warnings
 from pathlib import Path
 
 from motionrnn.errors import UserError
@@ -56,14 +59,20 @@ def _smooth(args: argparse.Namespace) -> None:
     if lagged and learned:
         raise UserError("--lag and --lag-ms are the self-tuning smoother's: the learned online model is causal "
                         "(leave out --learned and --checkpoint)")
-    if learned:
-        from motionrnn import learned as models  # torch: only for a model
-        from motionrnn import refining
     views = (args.view_a,) if args.view_b is None else (args.view_a, args.view_b)
     checkpoint = args.checkpoint or (ONLINE_SMOOTHER if args.online else OFFLINE_SMOOTHER)
     out = check_output(args.output, (".bvh",), views + ((checkpoint,) if learned else ()))
     if args.report is not None:
         check_output(args.report, (".json",), views + (args.output,))
+    if learned:
+        from motionrnn.checkpoints import checked_path
+
+        # before torch loads (seconds): a missing model is said at once; the kind of a missing
+        # one, as refining.is_refiner tells it
+        meant = "refiner" if Path(checkpoint).parent.name.startswith("refiner") else "smoother"
+        checked_path(checkpoint, meant)
+        from motionrnn import learned as models  # torch: only for a model
+        from motionrnn import refining
     # which model: a given checkpoint's kind; else the refiner offline, the causal whole-pose model online
     if not learned:
         refiner = False
@@ -145,17 +154,20 @@ def _no_model_note(trained, view_a, view_b) -> str | None:
 def _live(args: argparse.Namespace) -> None:
     from motionrnn import live
 
-    live.main(args.lag or 0 if args.lag_ms is None else None, args.lag_ms, args.stall_s)
+    live.main(args.lag or 0 if args.lag_ms is None else None, args.lag_ms, args.stall_s, args.views)
 
 
 def _predict(args: argparse.Namespace) -> None:
-    from motionrnn.learned import load_checkpoint, predict_motion
+    from motionrnn.checkpoints import checked_path
     from motionrnn.io.readers import read_motion
     from motionrnn.io.bvh import write_bvh
 
     out = check_output(args.output, (".bvh",), (args.motion, args.checkpoint))
     if not Path(args.motion).is_file():  # the input first: a missing model is the second thing to fix
         raise UserError(f"{args.motion}: {'a folder, not a motion file' if Path(args.motion).is_dir() else 'no such file'}")
+    checked_path(args.checkpoint, "predictor")  # before torch loads (seconds)
+    from motionrnn.learned import load_checkpoint, predict_motion
+
     trained = load_checkpoint(args.checkpoint, "predictor")
     motion = predict_motion(trained, read_motion(args.motion), args.frames)
     write_bvh(motion, out)
@@ -197,8 +209,14 @@ def _score(args: argparse.Namespace) -> None:
     from motionrnn.io.readers import read_motion
     from motionrnn.scoring import format_score, score
 
+    from motionrnn.units import file_unit
+
     joints = [name.strip() for name in args.joints.split(",") if name.strip()] if args.joints else None
-    result = score(read_motion(args.estimate), read_motion(args.truth), joints, args.unit_mm)
+    estimate, truth = read_motion(args.estimate), read_motion(args.truth)
+    unit = file_unit(truth.skeleton) if args.unit_mm is None else None  # told from the truth's skeleton
+    result = score(estimate, truth, joints, args.unit_mm if unit is None else unit.mm)
+    if unit is not None:  # said once the files are known to be comparable
+        print(f"motionrnn: {unit.describe()} with --unit-mm", file=sys.stderr)
     # JSON has no NaN or infinity (a root at 1e300, a unit of 1e308 mm): such a value is null
     finite = {k: v if not isinstance(v, float) or math.isfinite(v) else None for k, v in result.items()}
     print(json.dumps(finite, indent=2, allow_nan=False) if args.json else format_score(result))
@@ -291,6 +309,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the lag in milliseconds, rounded to whole frames of the stream's rate")
     live.add_argument("--stall-s", type=_number(float, 0, low_open=True), default=1.0, metavar="SECONDS",
                       help="say so on standard error when no input came for this long (default %(default)s)")
+    live.add_argument("--views", type=int, choices=(1, 2), default=1,
+                      help="2: two recordings of one performance on one hierarchy, their rows alternating after the "
+                           "header (view A's frame, then view B's), fused into one smoothed stream (default 1)")
     live.set_defaults(func=_live)
 
     predict = sub.add_parser("predict", help="continue a motion with the trained predictor")
@@ -325,17 +346,33 @@ def build_parser() -> argparse.ArgumentParser:
     score.add_argument("truth", help="the ground truth, same skeleton, frame count and frame rate")
     score.add_argument("--joints", help="comma-separated joints to score (default: all)")
     score.add_argument("--json", action="store_true", help="print the metrics as JSON")
-    score.add_argument("--unit-mm", type=_number(float, 0, low_open=True), default=10.0,
-                       help="millimetres per file length unit (default: %(default)s, centimetres)")
+    score.add_argument("--unit-mm", type=_number(float, 0, low_open=True), default=None,
+                       help="millimetres per file length unit (default: told from the truth's skeleton, a person "
+                            "1-2.5 m across at rest; else 10, centimetres)")
     score.set_defaults(func=_score)
     return parser
+
+
+class Terminated(BaseException):
+    """SIGTERM as an exception (like KeyboardInterrupt, not an Exception that a handler could
+    swallow), so that io.files.atomic_output removes its temporary file on the way out."""
+
+
+def _terminate(signum, frame):
+    raise Terminated
 
 
 def main(argv: list[str] | None = None) -> None:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.WARNING, format="motionrnn: warning: %(message)s")
+    on_main = threading.current_thread() is threading.main_thread()  # only there may a handler be set
+    previous = signal.signal(signal.SIGTERM, _terminate) if on_main else None
     try:
-        args.func(args)
+        with warnings.catch_warnings():
+            # numpy's overflow and invalid-value warnings on extreme inputs (a root at 1e300): such
+            # values are gated or refused with their own message, the arithmetic's echo is noise
+            warnings.simplefilter("ignore", RuntimeWarning)
+            args.func(args)
         sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
     except UserError as exc:
         print(f"motionrnn: error: {exc}", file=sys.stderr)
@@ -348,10 +385,16 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:  # Ctrl-C: outputs are written whole or not at all (io.files.atomic_output)
         print("motionrnn: interrupted", file=sys.stderr)
         sys.exit(130)
+    except Terminated:  # kill, a job scheduler's stop: the same, with SIGTERM's status
+        print("motionrnn: terminated", file=sys.stderr)
+        sys.exit(143)
     except OSError as exc:  # the system said no: a full disk, a file-size limit, a name too long, an immutable file
         where = f"{exc.filename}: " if exc.filename else ""
         print(f"motionrnn: error: {where}{exc.strerror or exc}", file=sys.stderr)
         sys.exit(1)
+    finally:
+        if on_main:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

@@ -81,6 +81,18 @@ def usable_rotations(rot_a: np.ndarray, rot_b: np.ndarray | None) -> tuple[np.nd
     return found.rotations_a, found.rotations_b
 
 
+def usable_cells(rot_a: np.ndarray, rot_b: np.ndarray, present_a: bool = True,
+                 present_b: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """The cells (T, J) of each of two recordings (T, J, 4) that `motionrnn smooth` uses: those of
+    a present view that measure something (usable_rotations: not frozen, holding the last pose or
+    a copy); all False for an absent view."""
+    none = np.zeros(rot_a.shape[:2], bool)
+    if not (present_a and present_b):
+        return (~none if present_a else none), (~none if present_b else none)
+    usable_a, usable_b = usable_rotations(rot_a, rot_b)
+    return usable_a, none if usable_b is None else usable_b
+
+
 def screen(view_a: Motion, view_b: Motion | None) -> Screened:
     """The usable frames of one or two recordings of one performance, paired frame for frame."""
     rot_a, pos_a = view_a.rotations, position_columns(view_a)

@@ -21,7 +21,7 @@ from motionrnn.errors import UserError
 from motionrnn.faults import Screened, screen
 from motionrnn.geometry.quaternion import qnormalize
 from motionrnn.motion import Motion, canonicalize, check_same_skeleton, embed_joints
-from motionrnn.sync import time_offset
+from motionrnn.sync import MAX_OFFSET_SECONDS, time_offset
 
 log = logging.getLogger(__name__)
 
@@ -122,7 +122,10 @@ def paired_views(view_a: Motion, view_b: Motion | None, offset: int | None = Non
     if view_b.fps != view_a.fps:
         log.warning("%s is at %g fps, %s at %g fps: %s resampled to %g fps", view_a.name, view_a.fps, view_b.name,
                     view_b.fps, view_b.name, view_a.fps)
-        view_b = resample(view_b, view_a.fps)
+        # only the part of B that can pair with A's frames: a long B resampled whole to a far higher
+        # rate would be millions of frames, trimmed to A's few right after
+        reach = view_a.num_frames / view_a.fps + (MAX_OFFSET_SECONDS if offset is None else max(offset, 0) / view_a.fps)
+        view_b = resample(view_b.take(slice(min(view_b.num_frames, int(np.ceil(reach * view_b.fps)) + 2))), view_a.fps)
     if offset is None:
         offset = time_offset(canonicalize(view_a).rotations, canonicalize(view_b).rotations, view_a.fps)
         if offset:

@@ -23,6 +23,7 @@ import torch
 from tqdm import tqdm
 
 from motionrnn import inference
+from motionrnn.checkpoints import checked_path, training_stage
 from motionrnn.data.resample import resample, sample_frames
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.geometry.quaternion import qnormalize
@@ -48,15 +49,6 @@ class Trained:
     hparams: dict
 
 
-def training_stage(path: Path, task: str) -> str:
-    """The DVC stage that trains the checkpoint at ``path`` (models/<name>/best.ckpt), or the
-    task's usual one for a path of the user's."""
-    name = path.parent.name
-    if task == "predictor":
-        return "train_predictors"
-    return f"train@{name}" if name in ("smoother", "smoother_online") else "train@smoother"
-
-
 def load_checkpoint(path: str | Path, task: str) -> Trained:
     """A trained 'smoother' or 'predictor' from a Lightning checkpoint."""
     from motionrnn.models.smoother_task import SmootherTask
@@ -64,7 +56,7 @@ def load_checkpoint(path: str | Path, task: str) -> Trained:
 
     path = Path(path)
     task_class = {"smoother": SmootherTask, "predictor": PredictorTask}[task]
-    module = load_lightning_checkpoint(path, task_class, task, training_stage(path, task))
+    module = load_lightning_checkpoint(path, task_class, task)
     hparams = dict(module.hparams)
     if not hparams.get("joint_names") or not hparams.get("fps"):
         raise DataFormatError(path, "the checkpoint does not record the joint names and frame rate it was trained on "
@@ -72,14 +64,11 @@ def load_checkpoint(path: str | Path, task: str) -> Trained:
     return Trained(module.model.eval(), list(hparams["joint_names"]), float(hparams["fps"]), path, hparams)
 
 
-def load_lightning_checkpoint(path: Path, task_class, task: str, stage: str):
+def load_lightning_checkpoint(path: Path, task_class, task: str):
     """The LightningModule ``task_class`` from the checkpoint at ``path``, with one-line errors
-    for a folder, a missing file (naming the DVC ``stage`` that trains it) and a damaged file or
-    another model's checkpoint."""
-    if path.is_dir():
-        raise UserError(f"{path}: a folder, not a checkpoint (give the .ckpt file in it, e.g. {path / 'best.ckpt'})")
-    if not path.is_file():
-        raise UserError(f"{path}: no such checkpoint (train one with `dvc repro {stage}`, or give --checkpoint)")
+    for a folder, a missing file (checkpoints.checked_path) and a damaged file or another
+    model's checkpoint."""
+    checked_path(path, task)
     if not _looks_like_torch_file(path):
         raise DataFormatError(path, f"not a {task} checkpoint: not a PyTorch file (empty, truncated or another format)")
     # torch warns before failing on a damaged pickle (an unusual pickle protocol): the one-line error

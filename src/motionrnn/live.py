@@ -6,7 +6,11 @@ the same conversions (io.bvh's reader and writer, a frame at a time), the same c
 (inference.merged_motion). Two things a file's reading decides from every frame are decided here
 from the first: whether the root's position channels are absolute or added to its OFFSET, and
 (unlike a file, where a column that never moves is copied) every position column is smoothed
-(a still column comes out as it went in). One recording: the stream's.
+(a still column comes out as it went in). One recording, or two (``views`` 2: the rows alternate
+between them, view A's frame then view B's, on one hierarchy), smoothed as `motionrnn smooth A B
+--online --lag N --offset 0` smooths them where the file's screening finds every frame usable: a
+stream cannot know from its first frames that a recording will freeze for the whole take, or
+that the two are one recording twice.
 
 ``LiveSmoother`` is the library side (rows in, rows out); ``run`` reads a text stream (a pipe,
 standard input) and writes one.
@@ -32,23 +36,50 @@ from motionrnn.motion import Motion
 STREAM = "<stream>"
 
 
-class LiveSmoother:
-    """One recording's frames (rows of channel values) smoothed as they come: ``push`` a row,
-    get back the output rows now ready (none during the first seconds, while the smoother's
-    parameters are fitted; then each row ``lag`` frames after it went in); ``finish`` returns
-    the rest. A row that is no frame (``valid`` False) is a lost frame: the smoother predicts
-    through it."""
+class _View:
+    """One recording of the stream: its last frame's values (held through a lost frame) and its
+    quaternions' signs, kept continuous as canonicalize's make_continuous keeps a file's."""
 
-    def __init__(self, header: BvhHeader, frame_time: str, lag: int, name: str = "live", precision: int = 6):
+    def __init__(self):
+        self.last_values: np.ndarray | None = None
+        self._previous_q: np.ndarray | None = None
+        self._flipped: np.ndarray | None = None
+
+    def held(self, values: np.ndarray | None) -> tuple[np.ndarray | None, bool]:
+        """The values to use (the last ones for a lost frame, None before any) and whether they are new."""
+        if values is None:
+            return self.last_values, False
+        self.last_values = values
+        return values, True
+
+    def quaternions(self, frame: Motion) -> np.ndarray:
+        q = qnormalize(frame.rotations[0])
+        flip = np.zeros(len(q), bool) if self._previous_q is None else np.sum(q * self._previous_q, -1) < 0
+        self._flipped = flip if self._flipped is None else self._flipped ^ flip
+        self._previous_q = q
+        return np.where(self._flipped[:, None], -q, q)
+
+
+class LiveSmoother:
+    """One or two recordings' frames (rows of channel values, one hierarchy) smoothed as they
+    come: ``push`` a row (with ``views=2``, one row of each recording), get back the output rows
+    now ready (none during the first seconds, while the smoother's parameters are fitted; then
+    each row ``lag`` frames after it went in); ``finish`` returns the rest. A row that is no
+    frame (None) is a lost frame of that recording: the smoother predicts through it, or takes
+    the other recording alone. The output is on view A's frames (its channels that are not
+    smoothed)."""
+
+    def __init__(self, header: BvhHeader, frame_time: str, lag: int, name: str = "live", precision: int = 6,
+                 views: int = 1):
+        if views not in (1, 2):
+            raise ValueError(f"a stream holds one or two recordings, got {views}")
         self.header, self.frame_time, self.lag, self.name, self.precision = header, frame_time, lag, name, precision
+        self.views = [_View() for _ in range(views)]
         self.writer: BvhWriter | None = None
         self.first: Motion | None = None
         self.rotations: SelfTuningStream | None = None
         self.positions: SelfTuningStream | None = None
-        self._previous_q: np.ndarray | None = None  # the last frame's normalised rotations, and the
-        self._flipped: np.ndarray | None = None     # joints whose sign is flipped (canonicalize's make_continuous)
-        self._last_values: np.ndarray | None = None
-        self._frames: list[Motion] = []  # the input frames not yet out (their hierarchy, positions' layout)
+        self._frames: list[Motion] = []  # view A's input frames not yet out (their hierarchy, positions' layout)
 
     def header_lines(self, frames) -> list[str]:
         """The output's lines up to its first frame (after the first push), ``frames`` as its count."""
@@ -56,25 +87,30 @@ class LiveSmoother:
             raise RuntimeError("the header is known with the first frame")
         return self.writer.header(frames)
 
-    def push(self, values: np.ndarray | None) -> list[str]:
-        """One frame's channel values (C,), or None for a lost frame (the previous one held, not used)."""
-        valid = values is not None
-        if not valid:
-            if self._last_values is None:
-                raise UserError("the stream's first frame is lost: nothing to begin from")
-            values = self._last_values
-        self._last_values = values
-        frame = self._frame(np.asarray(values, float))
+    def push(self, values: np.ndarray | None, values_b: np.ndarray | None = None) -> list[str]:
+        """One frame's channel values (C,) of each recording, or None for a lost frame (the
+        recording's previous frame held, not used)."""
+        rows = [values, values_b][:len(self.views)]
+        held = [view.held(None if r is None else np.asarray(r, float)) for view, r in zip(self.views, rows)]
+        if self.first is None and held[0][0] is None:
+            raise UserError("the stream's first frame of view A is lost: nothing to begin from")
+        frames = [None if v is None else self._frame(v) for v, _ in held]
         if self.first is None:
-            self._begin(frame)
-        q = qnormalize(frame.rotations[0])
-        flip = np.zeros(len(q), bool) if self._previous_q is None else np.sum(q * self._previous_q, -1) < 0
-        self._flipped = flip if self._flipped is None else self._flipped ^ flip
-        self._previous_q = q
-        q = np.where(self._flipped[:, None], -q, q)
-        self._frames.append(frame)
-        ready = self.rotations.push(q, np.zeros_like(q), valid, False)
-        moved = self.positions.push(_columns(frame)[0], np.zeros((self._width, 3)), valid, False)
+            self._begin(frames[0])
+        self._frames.append(frames[0])
+        if len(self.views) == 1:
+            a, valid = self.views[0].quaternions(frames[0]), held[0][1]
+            ready = self.rotations.push(a, np.zeros_like(a), valid, False)
+            moved = self.positions.push(_columns(frames[0])[0], np.zeros((self._width, 3)), valid, False)
+            return self._rows(ready, moved)
+        (_, valid_a), (_, valid_b) = held
+        a = self.views[0].quaternions(frames[0])
+        if frames[1] is None:  # no frame of B yet: A's as a placeholder, not used
+            b, b_columns = a, _columns(frames[0])[0]
+        else:
+            b, b_columns = self.views[1].quaternions(frames[1]), _columns(frames[1])[0]
+        ready = self.rotations.push(a, b, valid_a, valid_b)
+        moved = self.positions.push(_columns(frames[0])[0], b_columns, valid_a, valid_b)
         return self._rows(ready, moved)
 
     def finish(self) -> list[str]:
@@ -156,10 +192,11 @@ class _Lines:
 
 
 def run(lag_frames: Callable[[float], int], source: int, out: TextIO, err: TextIO, stall_s: float = 1.0,
-        precision: int = 6) -> int:
+        precision: int = 6, views: int = 1) -> int:
     """Read a BVH stream from the file descriptor ``source``, write the smoothed one to ``out``
-    (flushed per row); ``lag_frames`` turns the stream's frame rate into the lag. Messages go to
-    ``err``. Returns the number of frames written."""
+    (flushed per row); ``lag_frames`` turns the stream's frame rate into the lag; ``views`` 2:
+    after the header, the rows alternate between two recordings (view A's frame, then view B's
+    frame of the same instant). Messages go to ``err``. Returns the number of frames written."""
     def say(message: str) -> None:
         print(f"motionrnn live: {message}", file=err, flush=True)
 
@@ -181,7 +218,7 @@ def run(lag_frames: Callable[[float], int], source: int, out: TextIO, err: TextI
     except (ValueError, ZeroDivisionError):
         raise DataFormatError(STREAM, f"expected 'Frame Time: <seconds> > 0', got {header_lines[-1].strip()!r}",
                               number) from None
-    smoother = LiveSmoother(header, frame_time, lag_frames(fps), precision=precision)
+    smoother = LiveSmoother(header, frame_time, lag_frames(fps), precision=precision, views=views)
     written, started = 0, False
 
     def emit(rows: list[str]) -> None:
@@ -195,12 +232,13 @@ def run(lag_frames: Callable[[float], int], source: int, out: TextIO, err: TextI
         written += len(rows)
 
     channels = header.num_channels
+    pending: list[np.ndarray | None] = []  # the rows of this instant so far (one per view)
     for text, whole in lines:
         number += 1
         fields = text.split()
         if not fields:
             continue
-        problem = None
+        problem, values = None, None
         if len(fields) != channels:
             problem = (f"the stream ended mid-line ({len(fields)} of {channels} values)" if not whole
                        else f"{len(fields)} values, the hierarchy declares {channels} channels")
@@ -211,26 +249,36 @@ def run(lag_frames: Callable[[float], int], source: int, out: TextIO, err: TextI
                     problem = "a NaN or infinite value"
             except ValueError:
                 problem = "a value that is not a number"
+        which = "" if views == 1 else f" (view {'AB'[len(pending)]})"
         if problem is not None and not whole:
-            say(f"line {number}: {problem}: that frame is dropped")
+            say(f"line {number}{which}: {problem}: that frame is dropped")
+            pending = []
             break
         if problem is not None:
-            if smoother.first is None:
+            if smoother.first is None and not pending and views == 1:
                 say(f"line {number}: {problem}: skipped (no frame before it to hold)")
                 continue
-            say(f"line {number}: {problem}: taken as a lost frame")
-            emit(smoother.push(None))
+            say(f"line {number}{which}: {problem}: taken as a lost frame")
+            values = None
+        pending.append(values)
+        if len(pending) < views:
             continue
-        emit(smoother.push(values))
+        if smoother.first is None and pending[0] is None:
+            say(f"line {number - views + 1}: view A's first frame is lost: skipped (no frame before it to hold)")
+        else:
+            emit(smoother.push(*pending))
+        pending = []
+    if pending:
+        say("the stream ended between view A's and view B's rows of a frame: that frame is dropped")
     emit(smoother.finish())
     return written
 
 
-def main(lag: int | None, lag_ms: float | None, stall_s: float) -> None:
+def main(lag: int | None, lag_ms: float | None, stall_s: float, views: int = 1) -> None:
     """`motionrnn live`: standard input to standard output."""
     def lag_frames(fps: float) -> int:
         return lag if lag_ms is None else round(lag_ms * fps / 1000)
 
     started = time.perf_counter()
-    frames = run(lag_frames, sys.stdin.fileno(), sys.stdout, sys.stderr, stall_s)
+    frames = run(lag_frames, sys.stdin.fileno(), sys.stdout, sys.stderr, stall_s, views=views)
     print(f"motionrnn live: {frames} frames smoothed in {time.perf_counter() - started:.1f} s", file=sys.stderr)

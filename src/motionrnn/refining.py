@@ -15,6 +15,7 @@ import numpy as np
 import torch
 
 from motionrnn import inference
+from motionrnn.checkpoints import training_stage
 from motionrnn.errors import DataFormatError, UserError
 from motionrnn.motion import Motion
 
@@ -55,20 +56,15 @@ def is_refiner(path: str | Path) -> bool:
     return isinstance(state, dict) and "refiner" in (state.get("hyper_parameters") or {})
 
 
-def training_stage(path: Path) -> str:
-    """The DVC stage that trains a refiner at ``path`` (models/<name>/best.ckpt)."""
-    return f"train_refiner@{'refiner_held_out' if path.parent.name == 'refiner_held_out' else 'refiner'}"
-
-
 def load_refiner(path: str | Path) -> Refined:
     from motionrnn.learned import load_lightning_checkpoint
     from motionrnn.models.refiner_task import RefinerTask
 
     path = Path(path)
-    module = load_lightning_checkpoint(path, RefinerTask, "refiner", training_stage(path))
+    module = load_lightning_checkpoint(path, RefinerTask, "refiner")
     if not module.calibration or not module.calibration.get("fps"):
         raise DataFormatError(path, "the refiner checkpoint holds no calibration (it was never validated): "
-                                    f"retrain it with `dvc repro {training_stage(path)}`")
+                                    f"retrain it with `dvc repro {training_stage(path, 'refiner')}`")
     return Refined(module.model.eval(), module.calibration, path)
 
 

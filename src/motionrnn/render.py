@@ -11,6 +11,7 @@ import numpy as np
 from motionrnn.data.resample import resample
 from motionrnn.errors import UserError
 from motionrnn.io.files import atomic_output
+from motionrnn.markdown import pyplot, save_figure
 from motionrnn.motion import Motion
 
 log = logging.getLogger(__name__)
@@ -19,15 +20,6 @@ log = logging.getLogger(__name__)
 SCREEN_AXES = {"y": (0, 1), "z": (0, 2)}
 ANIMATION_SUFFIXES = (".gif", ".mp4")
 STILL_SUFFIXES = (".png",)
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def screen_positions(motion: Motion, up: str) -> np.ndarray:
@@ -97,7 +89,7 @@ def animate(motions: list[Motion], labels: list[str], path: str | Path, fps: flo
     animation_path). Returns the path written."""
     from matplotlib import animation
 
-    plt = _pyplot()
+    plt = pyplot()
     path = Path(path)
     if path.suffix.lower() not in ANIMATION_SUFFIXES:
         raise UserError(f"{path}: an animation is written as {' or '.join(ANIMATION_SUFFIXES)}")
@@ -130,7 +122,7 @@ def animate(motions: list[Motion], labels: list[str], path: str | Path, fps: flo
 
 def still_strip(motions: list[Motion], labels: list[str], path: str | Path, count: int, up: str = "y") -> Path:
     """A PNG grid of stills: one row per motion, ``count`` evenly spaced frames as columns."""
-    plt = _pyplot()
+    plt = pyplot()
     if count < 1:
         raise UserError(f"--frames must be at least 1, got {count}")
     path = Path(path)
@@ -149,9 +141,4 @@ def still_strip(motions: list[Motion], labels: list[str], path: str | Path, coun
             ax.set_title(f"{t}", fontsize=7)
         axes[row, 0].text(-0.3, 0.5, label, transform=axes[row, 0].transAxes, rotation=90, va="center", fontsize=8)
     fig.tight_layout()
-    try:
-        with atomic_output(path) as tmp:
-            fig.savefig(tmp, dpi=100, format="png")
-    finally:
-        plt.close(fig)
-    return path
+    return save_figure(fig, path)

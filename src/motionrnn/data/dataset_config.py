@@ -5,6 +5,7 @@ nothing else."""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Literal
 
@@ -51,6 +52,8 @@ class DatasetConfig:
 
     @classmethod
     def from_dict(cls, cfg, prefix: str = "dataset") -> "DatasetConfig":
+        if isinstance(cfg, dict) and cfg.get("unit_mm") == "auto":
+            cfg = {**cfg, "unit_mm": _told_unit(cfg, prefix)}
         dataset = parse_section(cls, cfg, prefix)
         dataset.check(prefix)
         return dataset
@@ -61,3 +64,29 @@ class DatasetConfig:
                 raise ConfigError(f"{prefix}.{key}", f"format {self.format} needs it")
         if isinstance(self.joints, str) and self.joints not in ("all", "auto"):
             raise ConfigError(f"{prefix}.joints", f"must be all, auto or a list of joint names, got {self.joints!r}")
+
+
+def _told_unit(cfg: dict, prefix: str) -> float:
+    """``unit_mm: auto``: the millimetres per unit that the folder's skeleton tells (motionrnn.units);
+    the composer writes the number into params.yaml."""
+    from motionrnn.errors import UserError
+
+    if cfg.get("format") != "bvh" or not cfg.get("root") or not cfg.get("pattern"):
+        raise ConfigError(f"{prefix}.unit_mm", "auto needs a dataset of format bvh with a root and a pattern")
+    try:
+        return _folder_unit(str(cfg["root"]), str(cfg["pattern"]))
+    except UserError as exc:
+        raise ConfigError(f"{prefix}.unit_mm", f"auto: {exc}; give the unit (cm: 10, inches: 25.4, m: 1000)") from None
+
+
+@functools.lru_cache(maxsize=None)
+def _folder_unit(root: str, pattern: str) -> float:
+    """One folder's unit, read and said once (the predictor's and the smoother's dataset are often one)."""
+    import logging
+
+    from motionrnn.units import folder_unit
+
+    unit = folder_unit(root, pattern)
+    logging.getLogger("motionrnn.config").warning(
+        "%s: unit_mm %g, %s", root, unit.mm, unit.describe().replace("give the unit", "set dataset.unit_mm"))
+    return unit.mm

@@ -104,7 +104,7 @@ def examples(motions: list[Motion], dataset: str, unit_mm: float, rates: list[fl
             for k in drawn:
                 a, b = synthesize_pair(clip.rotations, mix[k][1], rng)
                 (ra, pa), (rb, pb) = as_file(a.rotations, a.valid), as_file(b.rotations, b.valid)
-                inputs, base, _ = prepared(ra, rb, fps, clip.skeleton.parents, context, pa, pb)
+                inputs, base = prepared(ra, rb, fps, clip.skeleton.parents, context, pa, pb)
                 out.append(Example(motion.name, dataset, fps, inputs, base.astype(np.float32),
                                    clip.rotations.astype(np.float32), clip.skeleton, unit_mm,
                                    k if validation else None))

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from motionrnn.evaluation.metrics import l1_distance
-from motionrnn.io.files import atomic_output
 from motionrnn.io.views import NoisySet
+from motionrnn.markdown import pyplot, save_figure
 
 
 def noise_statistics(data: NoisySet) -> dict[str, dict[str, float]]:
@@ -37,11 +37,7 @@ def noise_statistics(data: NoisySet) -> dict[str, dict[str, float]]:
 def plot_noise_example(data: NoisySet, path: str | Path, joint_names: list[str] | None = None) -> None:
     """One joint's four quaternion components over time: ground truth and both views, with the
     lost-tracking frames marked. Picks the motion and joint with the most lost frames."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     live = [i for i, (a, b) in enumerate(data.views) if not a.dead and not b.dead] or list(range(len(data)))
     motion = max(live, key=lambda i: int(data.views[i][0].lost.sum() + data.views[i][1].lost.sum()))
     a, b = data.views[motion]
@@ -63,6 +59,4 @@ def plot_noise_example(data: NoisySet, path: str | Path, joint_names: list[str] 
     axes[0].legend(loc="upper right", fontsize=8, ncol=3)
     axes[-1].set_xlabel("frame")
     fig.tight_layout()
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
+    save_figure(fig, path)

@@ -15,7 +15,7 @@ import numpy as np
 
 from motionrnn.errors import DataFormatError
 from motionrnn.evaluation.h36m_protocol import HORIZONS_MS
-from motionrnn.io.files import atomic_output
+from motionrnn.markdown import pyplot, save_figure, table
 
 Cell = tuple[str, int]  # (action, horizon in ms)
 AVERAGE = "average"  # the figure's panel (and a reported table's columns average_<ms>) of the average over actions
@@ -107,10 +107,9 @@ def table3(results: dict, missing: list[str], reported: ReportedTable, compare_w
                 cells.append(f"n/a: {subject} files missing" if a in missing else "n/a")
         counts = ["{} of {}".format(*at_or_below(by_action, reported.row(c))) for c in compare_with]
         rows.append([name, "measured", "this pipeline"] + cells + counts)
-    md = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(r) + " |" for r in rows]
     buffer = io.StringIO()
     csv.writer(buffer, lineterminator="\n").writerows([header] + rows)
-    return "\n".join(md) + "\n", buffer.getvalue()
+    return table(header, rows), buffer.getvalue()
 
 
 def common_actions(results: dict) -> list[str]:
@@ -128,16 +127,13 @@ def all_actions_table(results: dict) -> str:
     """Every evaluated action and horizon per method, then each method's average over the
     actions that every method has."""
     header = ["action", "method"] + [f"{h} ms" for h in HORIZONS_MS]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     actions = common_actions(results)
-    for action in actions:
-        for name, by_action in results.items():
-            lines.append("| " + " | ".join([action, name] + [f"{by_action[action][str(h)]:.2f}" for h in HORIZONS_MS]) + " |")
+    rows = [[action, name] + [f"{by_action[action][str(h)]:.2f}" for h in HORIZONS_MS]
+            for action in actions for name, by_action in results.items()]
     for name, by_action in results.items():
         means = action_average(by_action, actions)
-        lines.append("| " + " | ".join([f"average of {len(actions)} actions", name]
-                                       + [f"{means[str(h)]:.3f}" for h in HORIZONS_MS]) + " |")
-    return "\n".join(lines) + "\n"
+        rows.append([f"average of {len(actions)} actions", name] + [f"{means[str(h)]:.3f}" for h in HORIZONS_MS])
+    return table(header, rows)
 
 
 def spread_text(mean: float, std: float, digits: int = 3) -> str:
@@ -151,12 +147,12 @@ def table3_spread(rows: dict[str, tuple[dict, dict, str]], reported: ReportedTab
     {action: {ms: value}} over repeated runs such as training seeds, runs a description of them)
     each cell as mean ± sample std."""
     header = ["method", "runs"] + [f"{a} {ms}" for a, ms in reported.columns]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    body = []
     for name, (mean, std, runs) in rows.items():
         cells = [spread_text(mean[a][str(ms)], std[a][str(ms)]) if a in mean
                  else (f"n/a: {subject} files missing" if a in missing else "n/a") for a, ms in reported.columns]
-        lines.append("| " + " | ".join([name, runs] + cells) + " |")
-    return "\n".join(lines) + "\n"
+        body.append([name, runs] + cells)
+    return table(header, body)
 
 
 def merged_legend(ax, axes) -> None:
@@ -175,11 +171,7 @@ def plot_error_vs_horizon(results: dict, reported: ReportedTable, path: str | Pa
     published rows dashed. With ``average``, a last panel of each method's average over the
     actions every method has. ``bands`` ({method: {panel: {ms: std}}}, a panel an action or
     AVERAGE) shades mean ± std; ``targets`` ({panel: {ms: value}}) marks target errors."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     actions = [a for a in reported.actions if any(a in r for r in results.values())]
     shared = common_actions(results)
     panels = actions + ([AVERAGE] if average and shared else [])
@@ -208,6 +200,4 @@ def plot_error_vs_horizon(results: dict, reported: ReportedTable, path: str | Pa
     axes[0][0].set_ylabel("Euler angle error")
     merged_legend(axes[0][-1], axes.flat)
     fig.tight_layout()
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png", bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, path, bbox_inches="tight")

@@ -8,7 +8,7 @@ pose), and every method smooths them at that rate:
 - ``fixed_rts``: the RTS smoother with fixed parameters (those the 25 fps evaluation chose for L1
   under the realistic noise; r scaled by sqrt(fps / 25)), what `--classical` was;
 - ``self_tuning``: the self-tuning smoother (baselines.self_tuning), `motionrnn smooth`'s default,
-  with the frames that measure nothing left out first as there (faults.usable_rotations);
+  with the frames that measure nothing left out first as there (faults.usable_cells);
 - learned models, where the cell's skeleton is theirs (the pipeline's driver adds them: a
   Method of the same form, pipeline/evaluate_rates.py).
 
@@ -30,7 +30,7 @@ from motionrnn.data.noise import synthesize_set
 from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.evaluation.metrics import motion_metrics
 from motionrnn.evaluation.smoothing import METRICS
-from motionrnn.faults import usable_rotations
+from motionrnn.faults import usable_cells
 from motionrnn.motion import Skeleton
 
 # The three-line filter's Savitzky-Golay grid; windows longer than a motion leave it unfiltered.
@@ -97,19 +97,33 @@ def fixed_rts(params: dict) -> Method:
     return run
 
 
-def usable_flags(a, b, present_a: bool, present_b: bool) -> tuple[np.ndarray, np.ndarray]:
-    """The cells (T, J) of each recording that `motionrnn smooth` uses: those of a present view
-    that measure something (faults.usable_rotations: not frozen, holding the last pose or a copy)."""
-    none = np.zeros(a.shape[:2], bool)
-    if not (present_a and present_b):
-        return (~none if present_a else none), (~none if present_b else none)
-    usable_a, usable_b = usable_rotations(a, b)
-    return usable_a, none if usable_b is None else usable_b
-
-
 def self_tuning(a, b, present_a, present_b, fps, skeleton):
-    """As `motionrnn smooth` runs it: the frames that measure nothing left out first (usable_flags)."""
-    return self_tuning_smooth(a, b, *usable_flags(a, b, present_a, present_b), fps)[0]
+    """As `motionrnn smooth` runs it: the frames that measure nothing left out first (faults.usable_cells)."""
+    return self_tuning_smooth(a, b, *usable_cells(a, b, present_a, present_b), fps)[0]
+
+
+class Fits:
+    """The self-tuning fit of each recording (usable cells, estimate, NoiseReport), made once and
+    shared by the methods that start from it (``self_tuning``; the refiner, over the same base).
+    Keyed by the views' identity: the fits hold the views, so no other array takes their ids;
+    ``clear`` between cells."""
+
+    def __init__(self):
+        self._fits: dict[tuple, tuple] = {}
+
+    def __call__(self, a, b, present_a: bool, present_b: bool, fps: float):
+        key = (id(a), id(b), present_a, present_b, fps)
+        if key not in self._fits:
+            usable = usable_cells(a, b, present_a, present_b)
+            self._fits[key] = (a, b, usable, *self_tuning_smooth(a, b, *usable, fps))
+        return self._fits[key][2:]
+
+    def self_tuning(self, a, b, present_a, present_b, fps, skeleton):
+        """rates.self_tuning, from the shared fit."""
+        return self(a, b, present_a, present_b, fps)[1]
+
+    def clear(self) -> None:
+        self._fits.clear()
 
 
 def score(data: Recordings, method: Method, fps: float, skeletons: dict, unit_mm: float, name: str) -> list[dict]:

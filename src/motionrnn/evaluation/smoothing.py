@@ -17,8 +17,8 @@ from motionrnn.data.noise_config import NoiseConfig
 from motionrnn.evaluation.metrics import geodesic_deg, l1_distance, motion_metrics, position_errors
 from motionrnn.geometry.kinematics import forward_kinematics
 from motionrnn.geometry.quaternion import qnormalize
-from motionrnn.io.files import atomic_output
 from motionrnn.io.views import NoisySet, NoisyView
+from motionrnn.markdown import pyplot, save_figure
 from motionrnn.motion import Skeleton
 from motionrnn.render import draw_skeleton
 
@@ -217,23 +217,10 @@ def rows_csv(rows: list[dict]) -> str:
     return buffer.getvalue()
 
 
-def _save(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
-
-
 def plot_per_motion_l1(rows: list[dict], estimate: str, path: Path) -> None:
     """As the paper's Fig. 5: per test motion the L1 of A, B and the estimate, motions ordered by
     the mean L1 of the two views."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     value = {(r["motion"], r["method"]): r["l1"] for r in rows}
     motions = sorted({r["motion"] for r in rows}, key=lambda m: (value[(m, "noisy_a")] + value[(m, "noisy_b")]) / 2)
     x = np.arange(len(motions))
@@ -243,32 +230,26 @@ def plot_per_motion_l1(rows: list[dict], estimate: str, path: Path) -> None:
     ax.set_xticks(x, motions, rotation=60, fontsize=8)
     ax.set_ylabel("L1 distance to ground truth (Eq. 1)")
     ax.legend()
-    _save(fig, path)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def plot_l1_distribution(rows: list[dict], estimate: str, path: Path) -> None:
     """As the paper's Fig. 4: the distribution of per-motion L1 for A, B and the estimate."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     methods = ["noisy_a", "noisy_b", estimate]
     ax.boxplot([[r["l1"] for r in rows if r["method"] == m] for m in methods], tick_labels=methods)
     ax.set_ylabel("per-motion L1 distance (Eq. 1)")
-    _save(fig, path)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def plot_frames(clean: np.ndarray, a: NoisyView, b: NoisyView, estimate: np.ndarray, skeleton: Skeleton,
                 path: Path, title: str, count: int = 15) -> None:
     """As the paper's Fig. 3: ``count`` frames drawn as skeletons (front view), rows ground truth /
     view A / view B / estimate; a red frame title marks lost tracking in that view."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     frames = np.linspace(0, len(clean) - 1, count).astype(int)
     rows = [("ground truth", clean, None), ("view A", a.rotations, a.lost), ("view B", b.rotations, b.lost),
             ("estimate", estimate, None)]
@@ -285,7 +266,8 @@ def plot_frames(clean: np.ndarray, a: NoisyView, b: NoisyView, estimate: np.ndar
             ax.set_title(f"{t}", fontsize=7, color="red" if marked else "black")
         axes[r, 0].text(-0.3, 0.5, label, transform=axes[r, 0].transAxes, rotation=90, va="center", fontsize=8)
     fig.suptitle(title, fontsize=9)
-    _save(fig, path)
+    fig.tight_layout()
+    save_figure(fig, path)
 
 
 def with_dead_view_b(data: NoisySet, mode: str, seed: int) -> NoisySet:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from motionrnn.evaluation.smoothing import METRICS
+from motionrnn.markdown import table
 
 
 def paired_bootstrap(a, b, n: int = 10000, seed: int = 0, level: float = 0.95) -> dict:
@@ -53,12 +54,10 @@ def paired_comparison(rows: list[dict], x: str, y: str, metrics=METRICS, **boots
 
 def comparison_table(comparison: dict[str, dict], x: str, y: str, level: float = 0.95) -> str:
     """Markdown: per metric the two means, the mean paired difference with its interval."""
-    lines = [f"| metric | {x} | {y} | mean difference ({x} - {y}) | {level:.0%} interval | relative | excludes 0 |",
-             "|---|---|---|---|---|---|---|"]
-    for metric, c in comparison.items():
-        lines.append(f"| {metric} | {c['mean_x']:.4g} | {c['mean_y']:.4g} | {c['mean_difference']:+.4g} | "
-                     f"[{c['low']:+.4g}, {c['high']:+.4g}] | {c['relative']:+.1%} | {'yes' if c['excludes_zero'] else 'no'} |")
-    return "\n".join(lines) + "\n"
+    header = ["metric", x, y, f"mean difference ({x} - {y})", f"{level:.0%} interval", "relative", "excludes 0"]
+    return table(header, [[metric, f"{c['mean_x']:.4g}", f"{c['mean_y']:.4g}", f"{c['mean_difference']:+.4g}",
+                           f"[{c['low']:+.4g}, {c['high']:+.4g}]", f"{c['relative']:+.1%}",
+                           "yes" if c["excludes_zero"] else "no"] for metric, c in comparison.items()])
 
 
 def mean_std(summaries: list[dict[str, float]]) -> dict[str, dict[str, float]]:

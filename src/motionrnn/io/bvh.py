@@ -58,11 +58,14 @@ def _parse_hierarchy(path: Path, lines: list[str], motion_line: int) -> list[_Jo
     seen_root = False
     lineno = 1
 
-    def next_tok(what: str) -> str:
+    def next_tok(what: str, same_line: bool = False) -> str:
+        """The next token; ``same_line``: one on the current line, else ``what`` is missing."""
         try:
-            tok, _ = next(toks)
+            tok, at = next(toks)
         except StopIteration:
             raise DataFormatError(path, f"hierarchy ends while expecting {what} (truncated file?)", lineno) from None
+        if same_line and at != lineno:
+            raise DataFormatError(path, f"expected {what} on this line", lineno)
         return tok
 
     for tok, lineno in toks:
@@ -79,7 +82,10 @@ def _parse_hierarchy(path: Path, lines: list[str], motion_line: int) -> list[_Jo
             parent = stack[-1] if stack else -1
             if parent is None:
                 raise DataFormatError(path, "an End Site cannot have children", lineno)
-            pending = _Joint(next_tok("a joint name"), parent, lineno)
+            name = next_tok(f"the name of the {tok}", same_line=True)
+            if name in ("{", "}"):
+                raise DataFormatError(path, f"expected the name of the {tok} on this line", lineno)
+            pending = _Joint(name, parent, lineno)
         elif key == "END":
             next_tok("'Site'")
             in_end_site = True
@@ -131,8 +137,10 @@ def _parse_hierarchy(path: Path, lines: list[str], motion_line: int) -> list[_Jo
             if not stack or stack[-1] is None:
                 raise DataFormatError(path, "CHANNELS outside of a joint", lineno)
             joints[stack[-1]].channels = names  # as spelled, so that a written file keeps them
+        elif key in ("FRAMES:", "FRAMES", "FRAME"):
+            raise DataFormatError(path, f"{tok!r} with no MOTION line before it", lineno)
         else:
-            raise DataFormatError(path, f"unexpected {tok!r} in the hierarchy", lineno)
+            raise DataFormatError(path, f"unexpected {_quoted(tok)} in the hierarchy", lineno)
     if not joints:
         raise DataFormatError(path, "no ROOT joint in the hierarchy")
     if stack or pending is not None:
@@ -141,6 +149,12 @@ def _parse_hierarchy(path: Path, lines: list[str], motion_line: int) -> list[_Jo
         if joint.offset is None:
             raise DataFormatError(path, f"joint {joint.name!r} has no OFFSET", joint.line)
     return joints
+
+
+def _quoted(text: str, limit: int = 60) -> str:
+    """``text`` quoted for a message, cut short: a frame row runs to thousands of characters."""
+    text = text.strip()
+    return repr(text if len(text) <= limit else text[:limit] + " ...")
 
 
 def _last_joint(stack: list[int | None]) -> int:
@@ -164,14 +178,17 @@ def _parse_frames(path: Path, lines: list[str], start: int, num_channels: int) -
         assert label.strip().lower() == "frames"
         num_frames = int(value)
     except (ValueError, AssertionError):
-        raise DataFormatError(path, f"expected 'Frames: <count>', got {frames_line.strip()!r}", frames_idx + 1) from None
+        raise DataFormatError(path, f"expected 'Frames: <count>', got {_quoted(frames_line)}", frames_idx + 1) from None
     try:
         label, value = time_line.split(":")
         assert label.strip().lower() == "frame time"
         frame_time = float(value)
         assert frame_time > 0 and np.isfinite(frame_time)
     except (ValueError, AssertionError):
-        raise DataFormatError(path, f"expected 'Frame Time: <seconds> > 0', got {time_line.strip()!r}", time_idx + 1) from None
+        if ":" not in time_line:  # a row of values where the Frame Time belongs
+            raise DataFormatError(path, "no 'Frame Time: <seconds>' line after 'Frames:' (this line holds a frame's "
+                                        "values)", time_idx + 1) from None
+        raise DataFormatError(path, f"expected 'Frame Time: <seconds> > 0', got {_quoted(time_line)}", time_idx + 1) from None
     fps = 1.0 / frame_time
     if not MIN_FPS <= fps <= MAX_FPS:
         hint = "milliseconds typed as seconds?" if fps < MIN_FPS else f"more than {MAX_FPS:g} fps"

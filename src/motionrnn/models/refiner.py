@@ -23,7 +23,7 @@ import torch
 from torch import nn
 
 from motionrnn.baselines.self_tuning import NoiseReport, self_tuning_smooth
-from motionrnn.faults import usable_rotations
+from motionrnn.faults import usable_cells
 from motionrnn.geometry import quaternion as nq
 from motionrnn.geometry.torch_quaternion import qmul, qnormalize
 
@@ -94,24 +94,13 @@ def refiner_inputs(view_a: np.ndarray, view_b: np.ndarray, usable_a: np.ndarray,
     return np.nan_to_num(own, nan=0.0, posinf=0.0, neginf=0.0).astype(np.float32)
 
 
-def usable_cells(view_a: np.ndarray, view_b: np.ndarray, present_a: bool = True,
-                 present_b: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """The cells (T, J) of each recording that `motionrnn smooth` uses: those of a present view
-    that measure something (faults.usable_rotations: not frozen, holding the last pose or a copy)."""
-    none = np.zeros(view_a.shape[:2], bool)
-    if not (present_a and present_b):
-        return (~none if present_a else none), (~none if present_b else none)
-    usable_a, usable_b = usable_rotations(view_a, view_b)
-    return usable_a, none if usable_b is None else usable_b
-
-
 def prepared(view_a: np.ndarray, view_b: np.ndarray, fps: float, parents, context: str = "none",
-             present_a: bool = True, present_b: bool = True, usable=None):
-    """(inputs, base, noise) of two recordings (T, J, 4) of one motion: the self-tuning estimate
-    of their usable cells (``usable``, else usable_cells) and refiner_inputs over it."""
-    usable_a, usable_b = usable if usable is not None else usable_cells(view_a, view_b, present_a, present_b)
-    base, noise = self_tuning_smooth(view_a, view_b, usable_a, usable_b, fps)
-    return refiner_inputs(view_a, view_b, usable_a, usable_b, fps, base, noise, parents, context), base, noise
+             present_a: bool = True, present_b: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """(inputs, base) of two recordings (T, J, 4) of one motion: the self-tuning estimate of their
+    usable cells (faults.usable_cells) and refiner_inputs over it."""
+    usable = usable_cells(view_a, view_b, present_a, present_b)
+    base, noise = self_tuning_smooth(view_a, view_b, *usable, fps)
+    return refiner_inputs(view_a, view_b, *usable, fps, base, noise, parents, context), base
 
 
 def expmap(c: torch.Tensor) -> torch.Tensor:
@@ -140,7 +129,6 @@ class Refiner(nn.Module):
         if kernel < 1 or kernel % 2 == 0:
             raise ValueError(f"kernel must be an odd number of frames, got {kernel}")
         self.context, self.features = context, feature_count(context)
-        self.receptive_field = 1 + (kernel - 1) * sum(dilations)
         self.inp = nn.Conv1d(self.features, hidden, 1)
         self.blocks = nn.ModuleList(nn.Conv1d(hidden, hidden, kernel, dilation=d, padding=d * (kernel - 1) // 2)
                                     for d in dilations)

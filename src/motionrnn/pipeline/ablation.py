@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from motionrnn.io.files import atomic_output
+from motionrnn.markdown import pyplot, save_figure, table_lines
 
 RESULT = "result/"  # prefix of the metrics a sweep job logs under the same name for every cell type
 # The smoother's result metrics (sweeps.headline_metrics), in the report's column order: these under
@@ -25,7 +25,7 @@ LEGENDS = {  # the columns' meaning, for the tasks a report holds
     "predictor": "Predictor metrics: `euler_<ms>ms`, the Euler-angle error of the Martinez et al. protocol "
                  "averaged over the test subject's actions.",
 }
-COST_LEGEND = "`train_steps`, `train_minutes`: what each job's training took."
+COST_LEGEND = "`train_steps`, `train_minutes`: what each job's training took (every attempt of it: a resumed job counts its earlier minutes)."
 FIGURE_METRIC = {"smoother": "l1", "predictor": "euler_400ms"}
 BASELINE = {"smoother": ("view_mean_l1", "view mean (no model)")}
 NOT_ON_X = ("seed", "model.cell", "task")
@@ -123,12 +123,11 @@ def prediction_cells(per_job: list[dict[str, float]], cell: str, header: list[st
         mean, spread = mean_spread(values)
         return f"{mean:.3f} ± {spread:.3f}"
 
-    lines = [*header, "", f"| action ({len(per_job)} jobs) | " + " | ".join(f"{ms} ms" for ms in TABLE3_MS) + " |",
-             "|---|" + "---|" * len(TABLE3_MS)]
+    rows = []
     for action in TABLE3_ACTIONS:
         values = [[errors(m, action, ms) for m in per_job] for ms in TABLE3_MS]
         if all(v is not None for row in values for v in row):
-            lines.append(f"| {action} | " + " | ".join(cell_text(row) for row in values) + " |")
+            rows.append([action, *(cell_text(row) for row in values)])
     averages, counts = [], set()
     for ms in TABLE3_MS:
         row = []
@@ -137,9 +136,9 @@ def prediction_cells(per_job: list[dict[str, float]], cell: str, header: list[st
             counts.add(len(found))
             row.append(float(np.mean(found)))
         averages.append(row)
-    lines.append(f"| average of {'/'.join(map(str, sorted(counts)))} actions | "
-                 + " | ".join(cell_text(row) for row in averages) + " |")
-    return "\n".join(lines) + "\n"
+    rows.append([f"average of {'/'.join(map(str, sorted(counts)))} actions", *(cell_text(row) for row in averages)])
+    head = [f"action ({len(per_job)} jobs)", *(f"{ms} ms" for ms in TABLE3_MS)]
+    return "\n".join([*header, "", *table_lines(head, rows)]) + "\n"
 
 
 def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str,
@@ -154,9 +153,8 @@ def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str,
     lines = [f"# Ablation: sweep `{sweep}`\n", *header,
              f"Swept: {', '.join(keys) or 'nothing'}. Seeds per configuration: {', '.join(map(str, seeds)) or '0'}"
              + (" (cells: mean ± sample standard deviation over seeds)." if seeds and max(seeds) > 1 else "."), "",
-             " ".join([*(LEGENDS[t] for t in sorted({task for task, *_ in groups}) if t in LEGENDS), COST_LEGEND]), "",
-             "| task | " + " | ".join(config_keys + ["seeds"] + metrics) + " |",
-             "|" + "---|" * (len(config_keys) + 2 + len(metrics))]
+             " ".join([*(LEGENDS[t] for t in sorted({task for task, *_ in groups}) if t in LEGENDS), COST_LEGEND]), ""]
+    rows = []
     for (task, *values), members in groups.items():
         cells = []
         for metric in metrics:
@@ -166,7 +164,8 @@ def markdown_report(sweep: str, jobs: list[Job], header: list[str], figure: str,
                 continue
             mean, spread = mean_spread(found)
             cells.append(f"{mean:.4g} ± {spread:.2g}" if len(found) > 1 else f"{mean:.4g}")
-        lines.append("| " + " | ".join([task, *values, str(len(members)), *cells]) + " |")
+        rows.append([task, *values, str(len(members)), *cells])
+    lines += table_lines(["task", *config_keys, "seeds", *metrics], rows)
     failed = [j for j in jobs if j.status != "FINISHED"]
     if failed:
         lines += ["", f"## Jobs that did not finish ({len(failed)})", ""]
@@ -180,11 +179,7 @@ def plot_ablation(jobs: list[Job], path: Path, order: dict[str, list[str]] | Non
     """Per task, its headline metric against the first swept key other than seed, cell and task
     (its values in the sweep's ``order``, see configurations), one line per cell type with the
     spread over seeds as error bars."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     keys = swept_keys(jobs)
     x_key = next((k for k in keys if k not in NOT_ON_X), None)
     finished = [j for j in jobs if j.status == "FINISHED"]
@@ -224,6 +219,4 @@ def plot_ablation(jobs: list[Job], path: Path, order: dict[str, list[str]] | Non
         ax.set_title(task)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png")
-    plt.close(fig)
+    save_figure(fig, path)

@@ -118,10 +118,20 @@ def dump_params(path: Path = DEFAULT_PARAMS, overrides: list[str] | None = None,
     from motionrnn.pipeline.settings import parse
 
     cfg = compose(overrides, conf_dir)
-    parse(cfg)
+    _with_told_units(cfg, parse(cfg))
     header = "# Generated from conf/ by `make params`; do not edit (tests/test_config.py checks it).\n"
     with atomic_output(path) as tmp:
         tmp.write_text(header + OmegaConf.to_yaml(cfg), encoding="utf-8")
+
+
+def _with_told_units(cfg: dict, settings) -> None:
+    """Each dataset section of ``cfg`` whose ``unit_mm`` is auto given the number its parsing told
+    (data.dataset_config), so that params.yaml holds what the stages use."""
+    told = {ds.name: ds.unit_mm for ds in settings.datasets()}
+    sections = [cfg.get("dataset"), cfg.get("prediction_dataset"), *(cfg.get("extra_datasets") or {}).values()]
+    for ds in sections:
+        if isinstance(ds, dict) and ds.get("unit_mm") == "auto":
+            ds["unit_mm"] = told[ds["name"]]
 
 
 def load_params(path: Path = DEFAULT_PARAMS) -> dict[str, Any]:

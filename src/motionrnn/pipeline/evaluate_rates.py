@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -20,8 +21,9 @@ from motionrnn.evaluation import rates
 from motionrnn.evaluation.smoothing import METRICS, rows_csv, summarize
 from motionrnn.evaluation.statistics import paired_comparison
 from motionrnn.geometry.quaternion import qnormalize
-from motionrnn.io.files import atomic_output, write_text
+from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
+from motionrnn.markdown import pyplot, save_figure, table_lines
 from motionrnn.motion import Motion
 from motionrnn.data.dataset_config import DatasetConfig
 from motionrnn.pipeline.settings import Settings
@@ -90,14 +92,18 @@ def learned_method(trained, online: bool = False) -> rates.Method:
     return run
 
 
-def refiner_method(refined) -> rates.Method:
+def refiner_method(refined, fits: rates.Fits) -> rates.Method:
     """The refiner (refining.Refined) as `motionrnn smooth --learned` runs it: at the cell's rate,
-    over the self-tuning estimate of the usable cells, its correction at the calibrated scale."""
-    from motionrnn.models.refiner import prepared, refine
+    over the self-tuning estimate of the usable cells (from ``fits``, shared with the
+    self_tuning row), its correction at the calibrated scale."""
+    from motionrnn.models.refiner import refine, refiner_inputs
 
     def run(a, b, present_a, present_b, fps, skeleton):
         scale, _ = refined.scale_at(fps)
-        inputs, base, _ = prepared(a, b, fps, skeleton.parents, refined.model.context, present_a, present_b)
+        usable, base, noise = fits(a, b, present_a, present_b, fps)
+        if scale == 0.0:  # the base as it is: no inputs to build
+            return np.array(base, dtype=np.float64)
+        inputs = refiner_inputs(a, b, *usable, fps, base, noise, skeleton.parents, refined.model.context)
         return refine(refined.model, inputs, base, scale)
 
     return run
@@ -105,10 +111,11 @@ def refiner_method(refined) -> rates.Method:
 
 @dataclasses.dataclass
 class Learned:
-    """A learned smoother of the rate evaluation: its Method, the joints it needs (None: any
-    skeleton) and the one dataset whose cells it is for (None: every cell its joints allow)."""
+    """A learned smoother of the rate evaluation: its Method made from the cell's shared
+    self-tuning fits, the joints it needs (None: any skeleton) and the one dataset whose cells it
+    is for (None: every cell its joints allow)."""
 
-    method: rates.Method
+    method: Callable[[rates.Fits], rates.Method]
     joints: list[str] | None = None
     dataset: str | None = None
     refined: object | None = None  # a refiner's refining.Refined: its calibrated scale per rate
@@ -127,23 +134,25 @@ def learned_smoothers(settings: Settings) -> dict[str, Learned]:
     models, out = Path(settings.paths.models), {}
     if (models / "smoother" / "best.ckpt").is_file():
         trained = load_checkpoint(models / "smoother" / "best.ckpt", "smoother")
-        out[settings.model.cell] = Learned(learned_method(trained), trained.joint_names)
+        out[settings.model.cell] = Learned(lambda fits: learned_method(trained), trained.joint_names)
     if (models / "refiner" / "best.ckpt").is_file():
         refined = load_refiner(models / "refiner" / "best.ckpt")
-        out["refiner"] = Learned(refiner_method(refined), refined=refined)
+        out["refiner"] = Learned(lambda fits, refined=refined: refiner_method(refined, fits), refined=refined)
     held_out = settings.refiner.held_out
     if held_out and (models / "refiner_held_out" / "best.ckpt").is_file():
         refined = load_refiner(models / "refiner_held_out" / "best.ckpt")
-        out[f"refiner_without_{held_out}"] = Learned(refiner_method(refined), dataset=held_out, refined=refined)
+        out[f"refiner_without_{held_out}"] = Learned(lambda fits, refined=refined: refiner_method(refined, fits),
+                                                     dataset=held_out, refined=refined)
     return out
 
 
 def evaluate_cell(test: rates.Recordings, validation: rates.Recordings, fps: float, skeletons: dict, unit_mm: float,
-                  fixed: dict, learned: dict, seed: int, biased: rates.Recordings) -> tuple[list[dict], dict]:
+                  fixed: dict, learned: dict[str, Learned], seed: int, biased: rates.Recordings) -> tuple[list[dict], dict]:
     """Rows of every method on the test recordings, and the cell's facts: the three-line filter's
     choices and the comparisons of the default against the best baseline, and of each learned
     smoother against the default, per metric; ``biased``: the test motions' recordings with
     their bias alone, whose views' mean is the bias floor (row ``bias_floor``)."""
+    fits = rates.Fits()  # one self-tuning fit per test recording, for its row and the refiners'
     choice = rates.tune_three_line(validation, fps, skeletons, unit_mm)
     rows = []
     by_point = {point: rates.score(test, rates.three_line(*point), fps, skeletons, unit_mm, "three_line")
@@ -151,9 +160,10 @@ def evaluate_cell(test: rates.Recordings, validation: rates.Recordings, fps: flo
     for i, motion in enumerate(test.names):  # each metric from the filter chosen for it
         rows.append({"motion": motion, "method": "three_line", **{m: by_point[choice[m]][i][m] for m in METRICS}})
     rows += rates.score(test, rates.fixed_rts(fixed), fps, skeletons, unit_mm, "fixed_rts")
-    rows += rates.score(test, rates.self_tuning, fps, skeletons, unit_mm, DEFAULT)
-    for name, method in learned.items():
-        rows += rates.score(test, method, fps, skeletons, unit_mm, name)
+    rows += rates.score(test, fits.self_tuning, fps, skeletons, unit_mm, DEFAULT)
+    for name, model in learned.items():
+        rows += rates.score(test, model.method(fits), fps, skeletons, unit_mm, name)
+    fits.clear()
     rows += rates.score(biased, rates.views_mean, fps, skeletons, unit_mm, FLOOR)
     summary = summarize(rows)
     comparisons = {}
@@ -194,7 +204,6 @@ def evaluate_rates(settings: Settings) -> tuple[Path, dict]:
         skeletons = {m.name: m.skeleton for m in test + validation}
         names = list(motions[0].skeleton.names)
         applying = {k: m for k, m in learned_all.items() if m.applies(cell.dataset.name, names)}
-        learned = {k: m.method for k, m in applying.items()}
         key = cell.name(native)
         results[key] = {"dataset": cell.dataset.name, "fps": fps, "own_rate": fps == native, "joints": len(names),
                         "test_motions": len(test), "test_frames": sum(m.num_frames for m in test),
@@ -204,13 +213,14 @@ def evaluate_rates(settings: Settings) -> tuple[Path, dict]:
             draw = lambda ms, form=noise: rates.recordings([m.name for m in ms], [m.rotations for m in ms], form,  # noqa: E731
                                                            settings.seed)
             rows, facts = evaluate_cell(draw(test), draw(validation), fps, skeletons, cell.dataset.unit_mm, fixed,
-                                        learned, settings.seed, draw(test, rates.bias_only(noise)))
+                                        applying, settings.seed, draw(test, rates.bias_only(noise)))
             results[key]["forms"][form] = facts
             csv_rows += [{"cell": key, "noise": form, **r} for r in rows]
     out = Path(settings.paths.reports) / "smoothing_rates"
     write_text(out / "metrics.json", json.dumps(results, indent=2) + "\n")
     write_text(out / "per_motion.csv", rows_csv(csv_rows))
-    write_text(out / "table.md", report(results, fixed, config))
+    calibrations = {name: m.refined.calibration for name, m in learned_all.items() if m.refined}
+    write_text(out / "table.md", report(results, fixed, config) + refiner_limits(calibrations))
     plot_rate_sweep(results, settings.dataset.name, out / "rate_sweep.png")
     return out, results
 
@@ -241,56 +251,88 @@ def report(results: dict, fixed: dict, config) -> str:
              f"{config.max_frames} frames each. L1: of each estimate in the truth's sign, frame by frame and joint by "
              "joint (q and -q are one rotation).", ""]
     for form in ("paper", "realistic"):
-        lines += [f"## {'the paper' if form == 'paper' else 'realistic'} noise", "",
-                  "| cell | test motions | method | " + " | ".join(LABELS[m] for m in SHOWN) + " |",
-                  "|---|---|---|" + "---|" * len(SHOWN)]
+        rows = []
         for key, cell in results.items():
             facts = cell["forms"][form]
             for method, values in facts["methods"].items():
                 best = [method != FLOOR and values[m] <= min(v[m] for n, v in facts["methods"].items()
                                                              if n in (*BASELINES, DEFAULT)) for m in SHOWN]
                 shown = [f"**{values[m]:.3g}**" if b else f"{values[m]:.3g}" for m, b in zip(SHOWN, best)]
-                lines.append(f"| {key} | {cell['test_motions']} | {method} | " + " | ".join(shown) + " |")
-        lines += ["", "`self_tuning` against the best baseline of each cell and metric (mean vs mean, relative "
-                      "difference and the 95% bootstrap interval of the paired mean difference over the test motions):", "",
-                  "| cell | " + " | ".join(LABELS[m] for m in SHOWN) + " | at or below on all three |",
-                  "|---|" + "---|" * len(SHOWN) + "---|"]
+                rows.append([key, str(cell["test_motions"]), method, *shown])
+        lines += [f"## {'the paper' if form == 'paper' else 'realistic'} noise", "",
+                  *table_lines(["cell", "test motions", "method", *(LABELS[m] for m in SHOWN)], rows)]
+        rows = []
         for key, cell in results.items():
             comps = cell["forms"][form]["default_vs_best_baseline"]
             ok = all(comps[m]["mean_x"] <= comps[m]["mean_y"] for m in SHOWN)
-            lines.append(f"| {key} | " + " | ".join(f"{comps[m]['rival']}: {_cell_text(comps[m])}" for m in SHOWN)
-                         + f" | {'yes' if ok else 'no'} |")
+            rows.append([key, *(f"{comps[m]['rival']}: {_cell_text(comps[m])}" for m in SHOWN), "yes" if ok else "no"])
+        lines += ["", "`self_tuning` against the best baseline of each cell and metric (mean vs mean, relative "
+                      "difference and the 95% bootstrap interval of the paired mean difference over the test motions):", "",
+                  *table_lines(["cell", *(LABELS[m] for m in SHOWN), "at or below on all three"], rows)]
         learned = [(key, name, v) for key, cell in results.items()
                    for name, v in cell["forms"][form]["learned_vs_default"].items()]
         if learned:
-            lines += ["", "Learned smoothers against `self_tuning` (learned vs self-tuning), and the share of the "
-                          "geodesic gap between `self_tuning` and the bias floor that each closes; `scale`: the "
-                          "refiner's correction scale at the cell's rate, as its calibration chose it on validation "
-                          "(0: the refiner was not at or below its base on all three errors there, and returns the "
-                          "self-tuning estimate as it is):", "",
-                      "| cell | model | scale | " + " | ".join(LABELS[m] for m in (*SHOWN, "l1"))
-                      + " | of the gap to the floor |", "|---|---|---|" + "---|" * (len(SHOWN) + 2)]
+            rows = []
             for key, name, v in learned:
                 methods = results[key]["forms"][form]["methods"]
                 gap = methods[DEFAULT]["geodesic_deg"] - methods[FLOOR]["geodesic_deg"]
                 closed = f"{(methods[DEFAULT]['geodesic_deg'] - methods[name]['geodesic_deg']) / gap:+.1%}" if gap > 0 \
                     else "- (no gap)"
                 scale = results[key]["refiner_scales"].get(name)
-                lines.append(f"| {key} | {name} | {'-' if scale is None else f'{scale:g}'} | "
-                             + " | ".join(_cell_text(v[m]) for m in (*SHOWN, "l1")) + f" | {closed} |")
+                rows.append([key, name, "-" if scale is None else f"{scale:g}",
+                             *(_cell_text(v[m]) for m in (*SHOWN, "l1")), closed])
+            lines += ["", "Learned smoothers against `self_tuning` (learned vs self-tuning), and the share of the "
+                          "geodesic gap between `self_tuning` and the bias floor that each closes; `scale`: the "
+                          "refiner's correction scale at the cell's rate, as its calibration chose it on validation "
+                          "(0: the refiner was not at or below its base on all three errors there, and returns the "
+                          "self-tuning estimate as it is):", "",
+                      *table_lines(["cell", "model", "scale", *(LABELS[m] for m in (*SHOWN, "l1")),
+                                    "of the gap to the floor"], rows)]
         lines.append("")
     lines += ["The three-line filter's (window, order) per cell and metric, and every number above: `metrics.json`; "
               "per motion: `per_motion.csv`; the rate sweep: `rate_sweep.png`.", ""]
     return "\n".join(lines)
 
 
+def refiner_limits(calibrations: dict[str, dict]) -> str:
+    """What keeps each refiner's correction from use: per validation cell of its calibration
+    (refiner_training.calibrate), the change of each error at full scale against the base, the
+    scale kept, and a summary of how the errors move."""
+    lines = []
+    for name, calibration in calibrations.items():
+        cells = sorted(calibration["cells"].items(), key=lambda kv: (kv[1]["fps"], kv[0]))
+        change = {cell: {m: c["unscaled"][m] / c["base"][m] - 1 for m in SHOWN} for cell, c in cells if c.get("unscaled")}
+        if not change:
+            continue
+        rows = [[cell, f"{c['scale']:g}", *(f"{change[cell][m]:+.1%}" for m in SHOWN)] for cell, c in cells
+                if cell in change]
+        lines += [f"## What limits `{name}` (its validation)", "",
+                  "Its correction at full scale against its base, the self-tuning estimate, in every validation cell "
+                  "(a dataset at a rate under one noise model of `refiner.training_mix`: 0 the paper's, 1 the "
+                  "webcam-like one), from the last calibration of its checkpoint; per rate the calibration keeps the "
+                  "scale with the lowest geodesic error among those at or below the base on all three errors in "
+                  "every cell of that rate:", "",
+                  *table_lines(["validation cell", "scale kept", *(f"{LABELS[m]} at full scale" for m in SHOWN)], rows)]
+        n = len(change)
+        lower = {m: sum(v[m] < 0 for v in change.values()) for m in SHOWN}
+        every = sum(all(v[m] <= 0 for m in SHOWN) for v in change.values())
+        used = [f"{f:g} fps (scale {k:g})" for f, k in zip(calibration["fps"], calibration["scale"]) if k > 0]
+        geodesic = [v["geodesic_deg"] for v in change.values()]
+        accel = [v["accel_error"] for v in change.values()]
+        lines += ["", f"At full scale the correction lowers the geodesic error in {lower['geodesic_deg']} of {n} cells "
+                      f"(median {np.median(geodesic):+.1%}, at best {min(geodesic):+.1%}), the MPJPE in "
+                      f"{lower['mpjpe_mm']}, and the acceleration error in {lower['accel_error']} (median "
+                      f"{np.median(accel):+.1%}, at worst {max(accel):+.1%}); it is at or below its base on all three "
+                      f"in {every} of {n}. A scale other than 0 is kept at "
+                      f"{', '.join(used) if used else 'no rate'}. Where the geodesic gain comes with more jitter, the "
+                      "correction trades one error for the other as a lighter smoothing would; the learned rows above "
+                      "give, per test cell, the share of the gap to the bias floor that it closes.", ""]
+    return "\n".join(lines)
+
+
 def plot_rate_sweep(results: dict, dataset: str, path: Path) -> None:
     """The smoother's dataset at each rate: one panel per noise form and metric, a line per method."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     sweep = sorted((c["fps"], c) for c in results.values() if c["dataset"] == dataset)
     if not sweep:
         return
@@ -309,6 +351,4 @@ def plot_rate_sweep(results: dict, dataset: str, path: Path) -> None:
     axes[0, 0].legend(fontsize=8)
     fig.suptitle(f"{dataset}: test motions at each frame rate", fontsize=10)
     fig.tight_layout()
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=90, format="png")
-    plt.close(fig)
+    save_figure(fig, path, dpi=90)

@@ -19,6 +19,7 @@ from motionrnn.learned import smooth_views
 from motionrnn.io.files import write_text
 from motionrnn.io.store import load_store
 from motionrnn.io.views import load_noisy_set
+from motionrnn.markdown import table
 from motionrnn.models.smoother_task import SmootherTask
 from motionrnn.pipeline.settings import SMOOTHERS, Settings
 from motionrnn.pipeline.tracking import flat_metrics
@@ -49,16 +50,14 @@ def best_classical(summary: dict, metric: str, causal_only: bool) -> str:
 
 
 def summary_table(summary: dict, learned: list[str]) -> str:
-    lines = ["| method | kind | " + " | ".join(METRIC_LABELS[m] for m in METRICS) + " |",
-             "|---|---|" + "---|" * len(METRICS)]
+    rows = []
     for method, values in sorted(summary.items(), key=lambda kv: kv[1]["l1"]):
         kind = "learned" if method in learned else "view" if method in FIXED else "classical"
         kind += ", causal" if method in CAUSAL or method.endswith("_online") else ", offline"
         if method in learned:
             method = f"**{method}**"
-        cells = [f"{values[m]:.3f}" if m == "l1" else f"{values[m]:.2f}" for m in METRICS]
-        lines.append(f"| {method} | {kind} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+        rows.append([method, kind, *(f"{values[m]:.3f}" if m == "l1" else f"{values[m]:.2f}" for m in METRICS)])
+    return table(["method", "kind", *(METRIC_LABELS[m] for m in METRICS)], rows)
 
 
 def _values(values: dict) -> str:
@@ -102,13 +101,18 @@ def _by_model(comparisons: list[dict]) -> dict:
 
 
 def comparison_table(comparisons: list[dict]) -> str:
-    lines = ["| learned | metric | best classical on it | learned mean | classical mean | mean difference "
-             "[95% interval] | relative | interval excludes 0 |", "|---|---|---|---|---|---|---|---|"]
-    for c in comparisons:
-        lines.append(f"| {c['model']} | {c['metric']} | {c['rival']} | {c['mean_x']:.4g} | {c['mean_y']:.4g} | "
-                     f"{c['mean_difference']:+.4g} [{c['low']:+.4g}, {c['high']:+.4g}] | {c['relative']:+.1%} | "
-                     f"{'yes' if c['excludes_zero'] else 'no'} |")
-    return "\n".join(lines) + "\n"
+    header = ["learned", "metric", "best classical on it", "learned mean", "classical mean",
+              "mean difference [95% interval]", "relative", "interval excludes 0"]
+    return table(header, [[c["model"], c["metric"], c["rival"], f"{c['mean_x']:.4g}", f"{c['mean_y']:.4g}",
+                           f"{c['mean_difference']:+.4g} [{c['low']:+.4g}, {c['high']:+.4g}]", f"{c['relative']:+.1%}",
+                           "yes" if c["excludes_zero"] else "no"] for c in comparisons])
+
+
+def limitation_table(limitation: dict) -> str:
+    """Per learned model and dead-view case: view A's L1, the model's and their ratio."""
+    return table(["model", "case", "view A L1", "smoother L1", "ratio"],
+                 [[name, case, f"{v['view_a_l1']:.3f}", f"{v[f'{name}_l1']:.3f}", f"{v['ratio']:.2f}"]
+                  for name, cases in limitation.items() for case, v in cases.items()])
 
 
 def evaluate_smoother(settings: Settings) -> tuple[Path, dict[str, float]]:
@@ -181,10 +185,7 @@ def evaluate_smoother(settings: Settings) -> tuple[Path, dict[str, float]]:
     # what the classical methods were tuned to, per noise form and metric: what other stages read
     write_text(out / "parameters.json", json.dumps(parameters, indent=2) + "\n")
     write_text(out / "per_motion.csv", rows_csv(csv_rows))
-    text += ["\n## One view dead (the paper's stated limitation), paper noise\n\n",
-             "| model | case | view A L1 | smoother L1 | ratio |\n|---|---|---|---|---|\n"]
-    text += [f"| {name} | {case} | {v['view_a_l1']:.3f} | {v[f'{name}_l1']:.3f} | {v['ratio']:.2f} |\n"
-             for name, cases in limitation.items() for case, v in cases.items()]
+    text += ["\n## One view dead (the paper's stated limitation), paper noise\n\n", limitation_table(limitation)]
     write_text(out / "table.md", "".join(text))
     metrics.update(flat_metrics(limitation, "test_dead_view"))
 

@@ -27,7 +27,8 @@ from motionrnn.evaluation.prediction_report import (AVERAGE, ReportedTable, acti
                                                     at_or_below, common_actions, merged_legend, plot_error_vs_horizon,
                                                     read_reported, spread_text, table3, table3_spread)
 from motionrnn.evaluation.statistics import mean_std
-from motionrnn.io.files import atomic_output, write_text
+from motionrnn.io.files import write_text
+from motionrnn.markdown import pyplot, save_figure, table
 from motionrnn.pipeline.long_training import PROGRESS
 from motionrnn.pipeline.settings import Settings
 from motionrnn.pipeline.training import flatten
@@ -353,11 +354,7 @@ def plot_training_curve(curves: dict[str, list[dict]], series: list[str], target
     """One panel per series (the average over actions, then each ``series`` action) and Table 3
     horizon: each seed's error against training wall time (thin), the mean (thick), the target
     lines; the top axis in steps (the first group's mean wall time per step)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     names = [AVERAGE, *series]
     fig, axes = plt.subplots(len(names), len(TABLE_MS), figsize=(4 * len(TABLE_MS), 3.2 * len(names)), squeeze=False)
     for row, name in zip(axes, names):
@@ -376,9 +373,7 @@ def plot_training_curve(curves: dict[str, list[dict]], series: list[str], target
                                              lambda s: np.interp(s, steps, wall))).set_xlabel("steps")
     merged_legend(axes[0][-1], axes.flat)
     fig.tight_layout()
-    with atomic_output(path) as tmp:
-        fig.savefig(tmp, dpi=100, format="png", bbox_inches="tight")
-    plt.close(fig)
+    save_figure(fig, path, bbox_inches="tight")
 
 
 def _plot_group(ax, label: str, points: list[dict], name: str, ms: str) -> None:
@@ -404,11 +399,6 @@ def _plot_targets(ax, name: str, ms: str, targets: dict[str, float], reported: R
 # ---- the written report ----
 
 
-def md_table(header: list[str], rows: list[list[str]]) -> str:
-    return "\n".join(["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-                     + ["| " + " | ".join(r) + " |" for r in rows]) + "\n"
-
-
 def seeds_text(seeds: list) -> str:
     return f"seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}"
 
@@ -424,7 +414,7 @@ def average_table(groups: dict[str, dict], targets: dict[str, float], target_sou
                                                          for h in HORIZONS_MS])
     rows.append([f"target ({target_source})", ""] + [f"≤ {targets[str(h)]:.3f}" if str(h) in targets else ""
                                                      for h in HORIZONS_MS])
-    return md_table([f"average of {n_actions} actions", "runs"] + [f"{h} ms" for h in HORIZONS_MS], rows)
+    return table([f"average of {n_actions} actions", "runs"] + [f"{h} ms" for h in HORIZONS_MS], rows)
 
 
 def reported_note(reported: ReportedTable, published: dict[str, float] | None, table_path: Path) -> str:
@@ -448,7 +438,7 @@ def curve_table(points: list[dict], series: list[str]) -> str:
                         + [f"{p[n][ms]['per_seed'][seed]:.3f}" for n in names for ms in TABLE_MS])
         rows.append([f"**{p['step']}**", f"mean of {len(p['seeds'])}", f"{p['wall_h_mean']:.2f}"]
                     + [spread_text(p[n][ms]["mean"], p[n][ms]["std"]) for n in names for ms in TABLE_MS])
-    return md_table(header, rows)
+    return table(header, rows)
 
 
 def settings_table(groups: dict[str, list[Job]]) -> str:
@@ -456,7 +446,7 @@ def settings_table(groups: dict[str, list[Job]]) -> str:
     checkpoints' hparams and the jobs' .hydra/config.yaml."""
     first = {label: jobs[0].settings for label, jobs in groups.items()}
     keys = list(dict.fromkeys(k for s in first.values() for k in s))
-    return md_table(["setting", *first], [[f"`{k}`", *(str(s.get(k, "")) for s in first.values())] for k in keys])
+    return table(["setting", *first], [[f"`{k}`", *(str(s.get(k, "")) for s in first.values())] for k in keys])
 
 
 def jobs_table(facts: list[dict]) -> str:
@@ -470,7 +460,7 @@ def jobs_table(facts: list[dict]) -> str:
         rows.append([f"`{f['folder']}`", str(f["seed"]), f["cell"], str(t["profile"]), steps,
                      str(t["epochs"]), f"{t['wall_s'] / 3600:.2f}", f"{t['best_val_loss']:.4f}",
                      str(len(f["snapshots"])), own])
-    return md_table(header, rows)
+    return table(header, rows)
 
 
 def done_when(groups: dict[str, dict], compare_with: list[str], target_source: str) -> list[str]:
@@ -512,7 +502,7 @@ def progress_table(sweep_dirs: list[Path]) -> str | None:
                              str(r.get("steps", "?")), str(r.get("steps_left", "?")),
                              "" if loss is None else f"{loss:.4f}",
                              "" if r.get("wall_s") is None else f"{r['wall_s'] / 3600:.2f}"])
-    return md_table(["run", "state", "steps", "steps left", "best val loss", "wall time (h)"], rows) if rows else None
+    return table(["run", "state", "steps", "steps left", "best val loss", "wall time (h)"], rows) if rows else None
 
 
 def readme(c: dict) -> str:
@@ -538,8 +528,8 @@ def readme(c: dict) -> str:
               "## Average over actions (all_actions.md)", "", c["average_table"], c["reported_note"], ""]
     if c["curve_tables"]:
         lines += ["## Error against training time (training_curve.png)", ""]
-        for label, table in c["curve_tables"].items():
-            lines += [f"### {label}", "", table]
+        for label, curve_md in c["curve_tables"].items():
+            lines += [f"### {label}", "", curve_md]
     else:
         lines += ["## Error against training time", "", "No job kept snapshots (`trainer.snapshot_every_n_steps`): "
                   "no training curve.", ""]
@@ -664,10 +654,10 @@ def write_figures(r: Runs, out: Path) -> None:
 def write_report(r: Runs, out: Path, sweep_dirs: list[Path], table_path: Path, command: str) -> list[str]:
     """Write every file of the report into ``out``; returns the done-when lines."""
     n_actions = len(common_actions(r.results))
-    table, csv_text = table_md(r)
+    table_text, csv_text = table_md(r)
     average = average_table(r.summaries, r.targets, r.target_source, r.published, n_actions)
     note = reported_note(r.reported, r.published, table_path)
-    write_text(out / "table.md", table)
+    write_text(out / "table.md", table_text)
     write_text(out / "table.csv", csv_text)
     write_text(out / "all_actions.md", all_actions_table(r.results) + "\n### Mean ± sample std over seeds\n\n"
                + average + "\n" + note + "\n")
@@ -680,7 +670,7 @@ def write_report(r: Runs, out: Path, sweep_dirs: list[Path], table_path: Path, c
         "pipeline_note": pipeline_note(r.pipeline_training, r.baseline), "settings_table": settings_table(r.groups),
         "jobs_table": jobs_table(r.jobs), "unfinished": r.unfinished,
         "training": [j["folder"] for j in r.jobs if j["train"].get("in_progress")],
-        "progress": progress_table(sweep_dirs), "done_when": checks, "table": table,
+        "progress": progress_table(sweep_dirs), "done_when": checks, "table": table_text,
         "average_table": average, "reported_note": note,
         "curve_tables": {label: curve_table(points, r.series) for label, points in r.curves.items()}}))
     return checks

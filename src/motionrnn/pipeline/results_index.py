@@ -9,6 +9,7 @@ from pathlib import Path
 
 from motionrnn.evaluation.smoothing import METRICS
 from motionrnn.io.files import write_text
+from motionrnn.markdown import table_lines
 
 HORIZONS = ("80", "160", "320", "400")
 LABELS = {"l1": "L1", "geodesic_deg": "geodesic (deg)", "mpjpe_mm": "MPJPE (mm)", "accel_error": "accel. (mm/frame²)"}
@@ -41,17 +42,17 @@ def smoothing_section(reports: Path) -> list[str]:
         return []
     lines = ["## Smoothing, the paper's protocol (CMU at 25 fps, test performers)", "",
              "The learned smoothers against the best classical method of each column (every method's full row, the "
-             "paired bootstrap intervals and the bias floor: [smoothing/table.md](smoothing/table.md)):", "",
-             "| noise | method | " + " | ".join(LABELS[m] for m in METRICS) + " |", "|---|---|" + "---|" * len(METRICS)]
+             "paired bootstrap intervals and the bias floor: [smoothing/table.md](smoothing/table.md)):", ""]
+    rows = []
     for form, metrics in forms.items():
         methods = metrics["methods"]
         learned = list(metrics["comparisons"])
         for name in learned:
-            lines.append(f"| {form} | {name} (learned) | " + " | ".join(f"{methods[name][m]:#.3g}" for m in METRICS) + " |")
+            rows.append([form, f"{name} (learned)", *(f"{methods[name][m]:#.3g}" for m in METRICS)])
         rivals = [min((n for n in methods if n not in learned and not n.startswith(("noisy", "view"))),
                       key=lambda n: methods[n][m]) for m in METRICS]
-        lines.append(f"| {form} | best classical | " + " | ".join(f"{methods[r][m]:#.3g} ({r})" for r, m in
-                                                                zip(rivals, METRICS)) + " |")
+        rows.append([form, "best classical", *(f"{methods[r][m]:#.3g} ({r})" for r, m in zip(rivals, METRICS))])
+    lines += table_lines(["noise", "method", *(LABELS[m] for m in METRICS)], rows)
     return lines + ["", "![per motion L1](smoothing/per_motion_l1.png)", ""]
 
 
@@ -64,27 +65,27 @@ def rates_section(reports: Path) -> list[str]:
              "`motionrnn smooth` with no options (the self-tuning smoother) against the best of the tuned three-line "
              "filter and the fixed-parameter RTS smoother, per cell and metric: relative difference of the means "
              "(negative: the default is better) ([smoothing_rates/table.md](smoothing_rates/table.md), "
-             "with the intervals and the learned smoother):", "",
-             "| cell | noise | " + " | ".join(LABELS[m] for m in shown) + " | at or below on all three |",
-             "|---|---|" + "---|" * len(shown) + "---|"]
+             "with the intervals and the learned smoother):", ""]
+    rows = []
     for cell, facts in results.items():
         for form, result in facts["forms"].items():
             comps = result["default_vs_best_baseline"]
             ok = all(comps[m]["mean_x"] <= comps[m]["mean_y"] for m in shown)
-            lines.append(f"| {cell} | {form} | " + " | ".join(f"{comps[m]['relative']:+.1%} ({comps[m]['rival']})"
-                                                             for m in shown) + f" | {'yes' if ok else 'no'} |")
+            rows.append([cell, form, *(f"{comps[m]['relative']:+.1%} ({comps[m]['rival']})" for m in shown),
+                         "yes" if ok else "no"])
+    lines += table_lines(["cell", "noise", *(LABELS[m] for m in shown), "at or below on all three"], rows)
     learned = [(cell, form, name, v) for cell, facts in results.items() for form, result in facts["forms"].items()
                for name, v in result.get("learned_vs_default", {}).items() if name.startswith("refiner")]
     if learned:
         lines += ["", "The refiner (`motionrnn smooth --learned`) against the self-tuning smoother it starts from "
                       "(relative difference of the means; scale: its calibrated correction at the cell's rate, 0 "
-                      "where validation kept the self-tuning estimate):", "",
-                  "| cell | noise | model | scale | " + " | ".join(LABELS[m] for m in shown) + " |",
-                  "|---|---|---|---|" + "---|" * len(shown)]
+                      "where validation kept the self-tuning estimate):", ""]
+        rows = []
         for cell, form, name, v in learned:
             scale = results[cell].get("refiner_scales", {}).get(name)
-            lines.append(f"| {cell} | {form} | {name} | {'-' if scale is None else f'{scale:g}'} | "
-                         + " | ".join(f"{v[m]['relative']:+.1%}" for m in shown) + " |")
+            rows.append([cell, form, name, "-" if scale is None else f"{scale:g}",
+                         *(f"{v[m]['relative']:+.1%}" for m in shown)])
+        lines += table_lines(["cell", "noise", "model", "scale", *(LABELS[m] for m in shown)], rows)
     return lines + ["", "![rate sweep](smoothing_rates/rate_sweep.png)", ""]
 
 
@@ -94,10 +95,10 @@ def costs_section(reports: Path) -> list[str]:
     rows = [(name, r) for name, r in rows if "wall_s" in r]
     if not rows:
         return []
-    lines = ["## What training cost (this machine, `make repro`)", "",
-             "| model | profile | steps | minutes | parameters | best validation loss |", "|---|---|---|---|---|---|"]
-    lines += [f"| {name} | {r['profile']} | {r['steps']} | {_minutes(r)} | {r['parameters']:,} | "
-              f"{'-' if r['best_val_loss'] is None else format(r['best_val_loss'], '.6g')} |" for name, r in rows]
+    lines = ["## What training cost (this machine, `make repro`)", ""]
+    lines += table_lines(["model", "profile", "steps", "minutes", "parameters", "best validation loss"],
+                         [[name, f"{r['profile']}", f"{r['steps']}", _minutes(r), f"{r['parameters']:,}",
+                           "-" if r["best_val_loss"] is None else format(r["best_val_loss"], ".6g")] for name, r in rows])
     if {"predictor", "predictor_gru"} <= {name for name, _ in rows}:
         lines += ["", "The two predictors train at the same time (dvc.yaml's `train_predictors`, one thread each): "
                   "their minutes overlap."]

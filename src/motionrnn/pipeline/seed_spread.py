@@ -23,6 +23,7 @@ from pathlib import Path
 from motionrnn.errors import UserError
 from motionrnn.evaluation.smoothing import METRICS
 from motionrnn.io.files import write_text
+from motionrnn.markdown import table_lines
 from motionrnn.pipeline.ablation import mean_spread, parse_overrides
 from motionrnn.pipeline.config import load_settings
 from motionrnn.pipeline.settings import Settings
@@ -66,14 +67,12 @@ def spread_table(cell: str, per_seed: dict[str, dict[str, float]], reference: di
     """Markdown rows: per noise form and metric, each seed's value, mean ± sample std and the best
     classical method on the same views; then the dead-view ratios."""
     seeds = list(per_seed)
-    lines = ["| noise | metric | " + " | ".join(f"seed {s}" for s in seeds) + " | mean ± std | best classical |",
-             "|---|---|" + "---|" * (len(seeds) + 2)]
+    rows = []
 
     def row(label, metric, key, rival=""):
         values = [per_seed[s][key] for s in seeds]
         mean, spread = mean_spread(values)
-        lines.append(f"| {label} | {metric} | " + " | ".join(f"{v:.4g}" for v in values)
-                     + f" | {mean:.4g} ± {spread:.2g} | {rival} |")
+        rows.append([label, metric, *(f"{v:.4g}" for v in values), f"{mean:.4g} ± {spread:.2g}", rival])
 
     for form, label in FORMS.items():
         for metric in METRICS:
@@ -81,7 +80,7 @@ def spread_table(cell: str, per_seed: dict[str, dict[str, float]], reference: di
             row(label, metric, f"{form}/{cell}/{metric}", f"{best[0]} {best[1]:.4g}" if best else "")
     for case in DEAD_VIEW:
         row("paper noise", f"dead view ratio ({case})", f"test_dead_view/{cell}/{case}/ratio")
-    return lines
+    return table_lines(["noise", "metric", *(f"seed {s}" for s in seeds), "mean ± std", "best classical"], rows)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -106,7 +106,7 @@ def run_experiment(settings: Settings, job_dir: Path, overrides: list[str], pare
                        run_id=run_id)
         out, metrics = (evaluate_smoother if task in SMOOTHERS else evaluate_predictor)(settings)
         # what the job cost beside what it measured: sweeps on a time budget differ in steps
-        cost = {f"{RESULT}train_steps": report["steps"], f"{RESULT}train_minutes": report["wall_s"] / 60}
+        cost = {f"{RESULT}train_steps": report["steps"], f"{RESULT}train_minutes": report["total_wall_s"] / 60}
         log_results(client, run_id, {**metrics, **headline_metrics(task, settings.model.cell, metrics), **cost}, out)
     except BaseException as exc:
         _terminate(client, run_id, exc)

@@ -8,7 +8,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from motionrnn.io.files import atomic_output, write_text
+from motionrnn.io.files import write_text
+from motionrnn.markdown import pyplot, save_figure
 from motionrnn.pipeline.config import load_settings
 from motionrnn.pipeline.stages import run_stage
 
@@ -17,11 +18,7 @@ SKIPPED = "pipeline.predictor is false"  # as train_predictors' reports say (sta
 
 def write_skipped(out: Path) -> None:
     """Every output DVC expects, each saying that there was nothing to evaluate."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     note = f"Predictor skipped: {SKIPPED} (setup=own_data); nothing was evaluated.\n"
     for name in ("table.md", "all_actions.md"):
         write_text(out / name, "# Motion prediction\n\n" + note)
@@ -29,9 +26,7 @@ def write_skipped(out: Path) -> None:
     write_text(out / "metrics.json", json.dumps({"skipped": SKIPPED}, indent=2) + "\n")
     fig = plt.figure(figsize=(4, 1))
     fig.text(0.5, 0.5, "predictor skipped", ha="center", va="center")
-    with atomic_output(out / "error_vs_horizon.png") as tmp:
-        fig.savefig(tmp, format="png")
-    plt.close(fig)
+    save_figure(fig, out / "error_vs_horizon.png", dpi="figure")
 
 
 def main() -> None:
