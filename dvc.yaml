@@ -299,6 +299,7 @@ stages:
         - src/motionrnn/errors.py
         - src/motionrnn/evaluation/__init__.py
         - src/motionrnn/evaluation/metrics.py
+        - src/motionrnn/evaluation/refiner_calibration.py
         - src/motionrnn/faults.py
         - src/motionrnn/geometry
         - src/motionrnn/io

@@ -16,7 +16,7 @@ from motionrnn.geometry.quaternion import from_expmap, qmul
 from motionrnn.models.refiner import (RESIDUAL_SCALE, Refiner, corrected, expmap, feature_count, prepared, refine,
                                       refiner_inputs)
 from motionrnn.motion import Motion, Skeleton
-from motionrnn.pipeline.refiner_training import calibrate
+from motionrnn.evaluation.refiner_calibration import TIE_WEIGHT, calibrate
 from motionrnn.evaluation.metrics import motion_metrics
 from tests.conftest import ROOT, random_quaternions
 
@@ -100,6 +100,26 @@ def test_the_calibration_keeps_a_correction_that_helps_and_drops_one_that_hurts(
     assert cell["refined"]["geodesic_deg"] < 0.1 * cell["base"]["geodesic_deg"]
     assert calibration["cells"]["toy @ 60 fps"]["refined"] == calibration["cells"]["toy @ 60 fps"]["base"]
     assert calibration["relative_geodesic"] < 1.0
+    worst = [max(c["unscaled"][m] / c["base"][m] for m in ("geodesic_deg", "mpjpe_mm", "accel_error")) - 1
+             for c in calibration["cells"].values()]  # "unscaled": scale 1
+    assert calibration["shortfall"] != 0  # of the largest scale tried (2), where noise is far from qualifying
+    assert calibration["val_loss"] == pytest.approx(calibration["relative_geodesic"]
+                                                    + TIE_WEIGHT * calibration["shortfall"])
+
+
+def test_checkpoints_the_calibration_cannot_tell_apart_are_ranked_by_how_near_the_full_correction_is(rng):
+    """Scale 0 at every rate (a loss of 1 each): the correction nearer to qualifying on all three
+    errors gives the lower val_loss, so that the checkpoint is not simply the first."""
+    examples = [_example(rng, "m", 30.0)]
+    base_metrics = {0: motion_metrics(examples[0].base.astype(np.float64), examples[0].clean.astype(np.float64),
+                                      examples[0].skeleton, 1000.0)}
+    losses = []
+    for size in (3.0, 1.0):  # jitter the base: both too much to qualify, the second less
+        correction = torch.as_tensor(rng.normal(0, size, size=examples[0].base.shape[:2] + (3,)), dtype=torch.float32)
+        calibration = calibrate(examples, {0: correction}, [0.0, 1.0], base_metrics)
+        assert calibration["scale"] == [0.0] and calibration["relative_geodesic"] == 1.0
+        losses.append(calibration["val_loss"])
+    assert losses[1] < losses[0] and all(1.0 < loss < 1.0 + 100 * TIE_WEIGHT for loss in losses)
 
 
 def test_a_dataset_without_a_split_trains_on_even_chunks_and_validates_on_odd_ones(tmp_path, chain_motion):
@@ -127,7 +147,7 @@ def test_the_refiner_stage_trains_validates_against_its_base_and_reports_its_cal
     assert report["task"] == "refiner" and report["steps"] == 12
     calibration = report["calibration"]
     assert calibration["fps"] and len(calibration["scale"]) == len(calibration["fps"])
-    assert report["best_val_loss"] == pytest.approx(calibration["relative_geodesic"])
+    assert report["best_val_loss"] == pytest.approx(calibration["val_loss"])
     for cell in calibration["cells"].values():  # never worse than the base on validation
         assert all(cell["refined"][m] <= cell["base"][m] for m in ("geodesic_deg", "mpjpe_mm", "accel_error"))
 

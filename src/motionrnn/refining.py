@@ -24,7 +24,7 @@ DEFAULT = Path("models/refiner/best.ckpt")
 
 @dataclass
 class Refined:
-    """A trained refiner in eval mode and its calibration (refiner_training.calibrate)."""
+    """A trained refiner in eval mode and its calibration (evaluation.refiner_calibration.calibrate)."""
 
     model: torch.nn.Module
     calibration: dict

@@ -296,7 +296,7 @@ def report(results: dict, fixed: dict, config) -> str:
 
 def refiner_limits(calibrations: dict[str, dict]) -> str:
     """What keeps each refiner's correction from use: per validation cell of its calibration
-    (refiner_training.calibrate), the change of each error at full scale against the base, the
+    (evaluation.refiner_calibration.calibrate), the change of each error at full scale against the base, the
     scale kept, and a summary of how the errors move."""
     lines = []
     for name, calibration in calibrations.items():

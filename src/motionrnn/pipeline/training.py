@@ -112,7 +112,9 @@ def git_commit() -> str:
 # logs, and changes to its logging must not cost a retraining.
 WEIGHT_MODULES = {"predictor": ("motionrnn.models.tasks", "motionrnn.data.datamodules"),
                   **{task: ("motionrnn.models.smoother_task", "motionrnn.data.datamodules") for task in SMOOTHERS},
-                  **{task: ("motionrnn.models.refiner_task", "motionrnn.data.refiner_data") for task in REFINERS}}
+                  # the refiner's calibration chooses its checkpoint: part of what it is
+                  **{task: ("motionrnn.models.refiner_task", "motionrnn.data.refiner_data",
+                            "motionrnn.evaluation.refiner_calibration") for task in REFINERS}}
 # Trainer keys that change how a run goes, not what it learns.
 _NOT_WEIGHTS = ("max_minutes", "threads", "num_workers", "log_every_n_steps", "progress_bar", "progress_every_s",
                 "snapshot_every_n_steps")
