@@ -88,6 +88,45 @@ smoother:
     - 0
     - -1
     hidden_size: 128
+refiner:
+  max_steps: 1000
+  datasets:
+  - ${dataset.name}
+  - ${prediction_dataset.name}
+  - cmu_asfamc
+  rates:
+  - 24
+  - 25
+  - 30
+  - 60
+  - 120
+  max_frames: 30000
+  validation_frames: 8000
+  training_mix:
+  - weight: 0.5
+  - weight: 0.5
+    burst_mean_length: 5.0
+    ar_coefficient: 0.8
+    dropped_frame_p: 0.02
+    dead_view_fraction: 0.1
+  window: 64
+  hidden: 48
+  kernel: 3
+  dilations:
+  - 1
+  - 2
+  - 4
+  - 8
+  context: none
+  acceleration_weight: 300.0
+  batch_size: 512
+  lr: 0.003
+  scales:
+  - 0.25
+  - 0.5
+  - 0.75
+  - 1.0
+  held_out: ${prediction_dataset.name}
 evaluation:
   classical: true
   tuning:
