@@ -8,6 +8,13 @@ from motionrnn.evaluation import rates
 from motionrnn.evaluation.metrics import l1_distance
 
 
+def white_recordings(motion, imprecision: float, seed: int) -> rates.Recordings:
+    """Two recordings of ``motion`` with white imprecision alone (no bias, no lost tracking)."""
+    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=imprecision, imprecision_std=0.0, p=0.0,
+                        renormalize=True)
+    return rates.recordings(["chain"], [motion.rotations], noise, seed=seed)
+
+
 def test_a_view_as_a_file_holds_the_last_pose_where_frames_are_lost():
     q = np.zeros((5, 1, 4))
     q[:, 0, 0] = [1, 2, 3, 4, 5]  # not unit: as_file normalises
@@ -31,11 +38,7 @@ def test_the_l1_is_of_the_rotations_whatever_sign_a_method_writes(chain_motion):
 
 
 def test_recordings_are_drawn_once_per_seed_and_every_method_reduces_the_noise(chain_motion):
-    truth = chain_motion.rotations
-    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=0.02, imprecision_std=0.0, p=0.0,
-                        renormalize=True)
-    first = rates.recordings(["chain"], [truth], noise, seed=3)
-    again = rates.recordings(["chain"], [truth], noise, seed=3)
+    first, again = white_recordings(chain_motion, 0.02, seed=3), white_recordings(chain_motion, 0.02, seed=3)
     np.testing.assert_array_equal(first.views[0][0], again.views[0][0])
     skeletons = {"chain": chain_motion.skeleton}
     raw, = rates.score(first, lambda a, b, pa, pb, fps, skel: a, 30.0, skeletons, 1.0, "view A")
@@ -48,9 +51,7 @@ def test_recordings_are_drawn_once_per_seed_and_every_method_reduces_the_noise(c
 
 def test_the_three_line_filter_is_tuned_per_metric_on_the_validation_recordings(chain_motion):
     truth = chain_motion.rotations
-    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=0.03, imprecision_std=0.0, p=0.0,
-                        renormalize=True)
-    data = rates.recordings(["chain"], [truth], noise, seed=0)
+    data = white_recordings(chain_motion, 0.03, seed=0)
     skeletons = {"chain": chain_motion.skeleton}
     choice = rates.tune_three_line(data, 30.0, skeletons, 1.0)
     assert set(choice) >= {"geodesic_deg", "mpjpe_mm", "accel_error"}
@@ -103,9 +104,7 @@ def test_the_bias_floor_recordings_carry_the_same_bias_and_nothing_else(chain_mo
 
 def test_the_shared_fits_give_the_self_tuning_row_and_fit_each_recording_once(chain_motion, monkeypatch):
     truth = chain_motion.rotations
-    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=0.02, imprecision_std=0.0, p=0.0,
-                        renormalize=True)
-    data = rates.recordings(["chain"], [truth], noise, seed=1)
+    data = white_recordings(chain_motion, 0.02, seed=1)
     skeletons = {"chain": chain_motion.skeleton}
     alone, = rates.score(data, rates.self_tuning, 30.0, skeletons, 1.0, "self_tuning")
     calls = []
@@ -127,10 +126,7 @@ def test_the_refiner_at_scale_0_is_the_self_tuning_row_and_its_limits_are_render
     from motionrnn.models.refiner import Refiner
     from motionrnn.pipeline.evaluate_rates import refiner_limits, refiner_method
 
-    truth = chain_motion.rotations
-    noise = NoiseConfig(bias_mean=0.0, bias_std=0.0, imprecision_mean=0.02, imprecision_std=0.0, p=0.0,
-                        renormalize=True)
-    data = rates.recordings(["chain"], [truth], noise, seed=1)
+    data = white_recordings(chain_motion, 0.02, seed=1)
     skeletons = {"chain": chain_motion.skeleton}
     cells = {"chain @ 30 fps, noise 0": {"fps": 30.0, "scale": 0.0,
                                          "base": {"geodesic_deg": 1.0, "mpjpe_mm": 2.0, "accel_error": 3.0},
